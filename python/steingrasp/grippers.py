@@ -1,0 +1,58 @@
+"""Gripper descriptions: the data file, the Rust model built from it, and a registry by name.
+
+A gripper lives in ``assets/grippers/<name>/gripper.json`` (format ``steingrasp.gripper/1``,
+written by ``scripts/build_gripper_assets.py``). Its signed-distance grids are built by the Rust
+core on first use and cached under :func:`steingrasp.assets.cache_dir`.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from pathlib import Path
+
+from . import _core
+from .assets import asset_dir, cache_dir
+
+DEFAULT_GRIPPER = "franka_panda"
+
+
+def available_grippers() -> list[str]:
+    """Names of the grippers under ``assets/grippers``."""
+    root = asset_dir() / "grippers"
+    return sorted(p.name for p in root.iterdir() if (p / "gripper.json").is_file())
+
+
+def description_path(gripper: str | Path) -> Path:
+    """The ``gripper.json`` of a gripper given by name, folder or file."""
+    p = Path(gripper)
+    if p.suffix == ".json" and p.is_file():
+        return p
+    if p.is_dir() and (p / "gripper.json").is_file():
+        return p / "gripper.json"
+    candidate = asset_dir() / "grippers" / str(gripper) / "gripper.json"
+    if candidate.is_file():
+        return candidate
+    raise ValueError(
+        f"unknown gripper {str(gripper)!r}; available: {', '.join(available_grippers())} "
+        "(or pass the path of a gripper.json)"
+    )
+
+
+@functools.lru_cache(maxsize=8)
+def _load(path: str) -> tuple[_core.Gripper, dict]:
+    data = Path(path).read_bytes()
+    description = json.loads(data)
+    cache = cache_dir() / f"sdf-{description.get('name', 'gripper')}-{hashlib.sha256(data).hexdigest()[:16]}.bin"
+    return _core.Gripper(path, str(cache)), description
+
+
+def load_gripper(gripper: str | Path = DEFAULT_GRIPPER) -> _core.Gripper:
+    """The Rust gripper model (preshapes, inner surface, SDF grids); loaded once per process."""
+    return _load(str(description_path(gripper).resolve()))[0]
+
+
+def load_description(gripper: str | Path = DEFAULT_GRIPPER) -> dict:
+    """The parsed ``gripper.json`` (parts, visual meshes, TCP, preshapes)."""
+    return _load(str(description_path(gripper).resolve()))[1]

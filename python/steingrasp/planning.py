@@ -1,0 +1,187 @@
+"""Planning grasps from a partial cloud: input normalisation and the method registry.
+
+``plan(cloud, method=...)`` is the one entry point. Each method turns a checked, downsampled
+``(n, 3)`` world-frame cloud into a ranked :class:`~steingrasp.grasps.GraspSet`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from . import _core
+from .grasps import GraspSet, pose_from_tq
+from .grippers import DEFAULT_GRIPPER, load_gripper
+from .io import as_cloud, load_cloud
+
+#: Clouds above this many points are voxel-downsampled before planning.
+DEFAULT_MAX_POINTS = 4096
+#: Clouds above this many points are first randomly thinned (bounded memory for the voxel grid).
+_PRETHIN_POINTS = 200_000
+#: Planner defaults that the Python API exposes by name (the rest go through ``**params``).
+DEFAULT_PARTICLES = 32
+DEFAULT_ITERATIONS = 100
+DEFAULT_CUTOFF = 0.02
+DEFAULT_LENGTH_SCALE = 0.01
+
+
+def prepare_cloud(cloud, max_points: int = DEFAULT_MAX_POINTS, seed: int = 0) -> np.ndarray:
+    """A checked, downsampled copy of a cloud.
+
+    Parameters
+    ----------
+    cloud : (n, 3) float array-like, or a path to a cloud file
+        World frame, metres.
+    max_points : int
+        Voxel-downsample (doubling the voxel from 2 mm) until at most this many points remain.
+    seed : int
+        Seed of the random thinning of very large clouds.
+
+    Returns
+    -------
+    (m, 3) float64
+    """
+    pts = load_cloud(cloud) if isinstance(cloud, (str, Path)) else as_cloud(cloud)
+    if max_points < 1:
+        raise ValueError(f"max_points must be positive, got {max_points}")
+    if len(pts) > _PRETHIN_POINTS:
+        keep = np.random.default_rng(seed).choice(len(pts), _PRETHIN_POINTS, replace=False)
+        pts = pts[np.sort(keep)]
+    voxel = 0.002
+    while len(pts) > max_points:
+        pts = _core.voxel_downsample(pts, voxel)
+        voxel *= 2.0
+    return np.ascontiguousarray(pts, dtype=np.float64)
+
+
+def _plan_as_icp(cloud, gripper, table_z, centroid, params, threads, progress) -> tuple[dict, dict]:
+    """AS-ICP over all preshapes; returns the core's arrays and timings."""
+    t0 = time.perf_counter()
+    run = _core.SteinIcp(
+        cloud, gripper, list(range(len(gripper.widths))), table_z, centroid, params, threads
+    )
+    iterations = int(params.get("iterations", DEFAULT_ITERATIONS))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=iterations, desc="AS-ICP", unit="it", leave=False)
+    chunk = 10
+    while run.iteration < iterations:
+        for _ in range(min(chunk, iterations - run.iteration)):
+            run.step()
+        if bar is not None:
+            bar.n = run.iteration
+            bar.refresh()
+    if bar is not None:
+        bar.close()
+    t1 = time.perf_counter()
+    result = run.finish()
+    t2 = time.perf_counter()
+    return result, {"svgd_s": t1 - t0, "ranking_s": t2 - t1}
+
+
+#: Method name -> planner. Later methods (EBM, hybrid) register here.
+METHODS: dict[str, Callable] = {"as-icp": _plan_as_icp}
+
+
+def plan(
+    cloud,
+    method: str = "as-icp",
+    gripper: str | Path = DEFAULT_GRIPPER,
+    particles: int = DEFAULT_PARTICLES,
+    iterations: int = DEFAULT_ITERATIONS,
+    seed: int = 0,
+    top: int | None = None,
+    table_z: float | None = None,
+    centroid=None,
+    max_points: int = DEFAULT_MAX_POINTS,
+    threads: int | None = None,
+    progress: bool = False,
+    **params,
+) -> GraspSet:
+    """Plans grasps on a partial point cloud.
+
+    Parameters
+    ----------
+    cloud : (n, 3) float array-like, or a path (.ply, .pcd, .npy, .npz, .xyz, .txt)
+        The object's observed points, world frame (+z up), metres. Segment the object first:
+        every point is treated as the object.
+    method : str
+        One of :data:`METHODS` (``"as-icp"``).
+    gripper : str or path
+        A bundled gripper name or a ``gripper.json``.
+    particles : int
+        Particles per preshape (AS-ICP optimises one group per preshape).
+    iterations : int
+        SVGD iterations.
+    seed : int
+        Seed of every random draw: the same seed gives the same grasps on any thread count.
+    top : int, optional
+        Keep only the best ``top`` grasps.
+    table_z : float, optional
+        Height of the table plane; the lowest point of the cloud by default.
+    centroid : (3,) float, optional
+        The object's centre for the TCP pull; the cloud's centroid by default.
+    max_points : int
+        Larger clouds are voxel-downsampled first.
+    threads : int, optional
+        Worker threads of the core (all cores by default).
+    progress : bool
+        Show a progress bar.
+    **params
+        Further planner parameters (see ``steingrasp._core.SteinIcp``), e.g. ``cutoff``,
+        ``batch``, ``learning_rate``, ``bandwidth_t``, ``collision_margin``.
+
+    Returns
+    -------
+    GraspSet
+        Best first: collision-free grasps by ascending matching error, then the rest.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; available: {', '.join(METHODS)}")
+    t0 = time.perf_counter()
+    pts = prepare_cloud(cloud, max_points=max_points, seed=seed)
+    table = float(pts[:, 2].min()) if table_z is None else float(table_z)
+    if not np.isfinite(table):
+        raise ValueError(f"table_z must be finite, got {table_z}")
+    if centroid is not None:
+        centroid = [float(c) for c in np.asarray(centroid, dtype=float).reshape(3)]
+    model = load_gripper(gripper)
+    t1 = time.perf_counter()
+    core_params = {"particles": int(particles), "iterations": int(iterations), "seed": int(seed)}
+    core_params.update(params)
+    result, timing = METHODS[method](pts, model, table, centroid, core_params, threads, progress)
+    grasps = _to_grasp_set(result, model, method, seed, core_params)
+    grasps.timing_s = {"prepare_s": t1 - t0, **timing, "total_s": time.perf_counter() - t0}
+    grasps.meta = {
+        "points_used": len(pts),
+        "table_z": table,
+        "particles_per_preshape": int(particles),
+        "iterations": int(iterations),
+    }
+    return grasps if top is None else grasps.top(int(top))
+
+
+def _to_grasp_set(result: dict, gripper, method: str, seed: int, params: dict) -> GraspSet:
+    """Arrays from the core to a GraspSet; score = 1 − error / (cut-off / L)², in [0, 1]."""
+    cutoff = float(params.get("cutoff", DEFAULT_CUTOFF))
+    length = float(params.get("length_scale", DEFAULT_LENGTH_SCALE))
+    worst = (cutoff / length) ** 2
+    err = np.asarray(result["matching_error"], dtype=float)
+    states = np.asarray(result["poses"], dtype=float)
+    return GraspSet(
+        poses=pose_from_tq(states[:, :3], states[:, 3:]),
+        widths=np.asarray(result["width"], dtype=float),
+        scores=np.clip(1.0 - err / worst, 0.0, 1.0),
+        matching_errors=err,
+        collision_free=np.asarray(result["collision_free"], dtype=bool),
+        energies=None,
+        gripper=gripper.name,
+        method=method,
+        seed=int(seed),
+        tcp_local=np.asarray(gripper.tcp, dtype=float),
+    )

@@ -1,0 +1,360 @@
+//! The object cloud R: points in the world frame, a kd-tree over them and voxel downsampling.
+
+use crate::error::{CoreError, Result};
+use crate::pose::Vec3;
+use kiddo::immutable::float::kdtree::ImmutableKdTree;
+use kiddo::SquaredEuclidean;
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+
+/// The observed object cloud with a kd-tree for nearest-neighbour queries.
+pub struct ObjectCloud {
+    points: Vec<Vec3>,
+    grid: Option<NearestGrid>,
+    // Immutable (balanced, built once): about twice as fast to query as kiddo's mutable tree.
+    tree: ImmutableKdTree<f64, u32, 3, 32>,
+    centroid: Vec3,
+    lowest_z: f64,
+}
+
+impl ObjectCloud {
+    /// Builds the cloud and its kd-tree.
+    ///
+    /// # Arguments
+    /// * `points_world` - `(n, 3)` points in metres, world frame; at least one, all finite.
+    pub fn new(points_world: &[[f64; 3]]) -> Result<Self> {
+        check_points(points_world, "cloud")?;
+        if points_world.len() > u32::MAX as usize {
+            return Err(CoreError::invalid("cloud: more than 2^32 points"));
+        }
+        let tree = ImmutableKdTree::new_from_slice(points_world);
+        let mut sum = Vec3::zeros();
+        let mut lowest_z = f64::INFINITY;
+        let points: Vec<Vec3> = points_world
+            .iter()
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .collect();
+        for p in &points {
+            sum += p;
+            lowest_z = lowest_z.min(p.z);
+        }
+        let centroid = sum / points.len() as f64;
+        Ok(Self {
+            points,
+            grid: None,
+            tree,
+            centroid,
+            lowest_z,
+        })
+    }
+
+    /// Adds a [`NearestGrid`] for queries within `band` metres of the cloud (see
+    /// [`Self::nearest_within_band`]).
+    pub fn with_band_grid(mut self, band: f64) -> Self {
+        self.grid = Some(NearestGrid::build(&self.points, band));
+        self
+    }
+
+    /// The nearest cloud point and its squared distance, or `None` when farther than the band.
+    ///
+    /// With a band grid this is O(1) and approximate: the returned point is the exact nearest
+    /// point to the centre of the query's grid cell, at most half a cell diagonal from the true
+    /// nearest point. Without a grid it is the exact kd-tree answer.
+    #[inline]
+    pub fn nearest_within_band(&self, query_world: &Vec3, band: f64) -> Option<(Vec3, f64)> {
+        match &self.grid {
+            Some(g) => g.lookup(query_world).map(|i| {
+                let y = self.points[i];
+                (y, (y - query_world).norm_squared())
+            }),
+            None => {
+                let (y, d2) = self.nearest(query_world);
+                (d2 < band * band).then_some((y, d2))
+            }
+        }
+    }
+
+    /// The points, world frame.
+    pub fn points(&self) -> &[Vec3] {
+        &self.points
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether the cloud has no points (never true once built).
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The mean of the points.
+    pub fn centroid(&self) -> Vec3 {
+        self.centroid
+    }
+
+    /// The lowest z of the points (the default table height).
+    pub fn lowest_z(&self) -> f64 {
+        self.lowest_z
+    }
+
+    /// The nearest cloud point to `query_world` and its squared distance.
+    #[inline]
+    pub fn nearest(&self, query_world: &Vec3) -> (Vec3, f64) {
+        let nn = self.tree.nearest_one::<SquaredEuclidean>(&[
+            query_world.x,
+            query_world.y,
+            query_world.z,
+        ]);
+        (self.points[nn.item as usize], nn.distance)
+    }
+
+    /// Indices of the cloud points within `radius` of `center_world`, in ascending index order.
+    pub fn within(&self, center_world: &Vec3, radius: f64) -> Vec<usize> {
+        let mut idx: Vec<usize> = self
+            .tree
+            .within_unsorted::<SquaredEuclidean>(
+                &[center_world.x, center_world.y, center_world.z],
+                radius * radius,
+            )
+            .into_iter()
+            .map(|nn| nn.item as usize)
+            .collect();
+        // Sorted so that sums over the neighbours do not depend on the tree's traversal order.
+        idx.sort_unstable();
+        idx
+    }
+}
+
+/// A lattice that stores, for every cell within a band around the cloud, the index of the cloud
+/// point nearest to the cell centre.
+///
+/// kd-tree queries cost 0.2–1 µs each on a 2k-point cloud (kiddo, measured in
+/// `examples/nnprobe.rs`), and the planner makes millions of them; a lookup here is one index.
+/// The grid is built by splatting each point into the cells of its band, so its cost scales with
+/// the number of points, not with the volume.
+pub struct NearestGrid {
+    origin: Vec3,
+    resolution: f64,
+    dims: [usize; 3],
+    cells: Vec<u32>,
+}
+
+/// Most cells a band grid may have (8 bytes each while building).
+const MAX_GRID_CELLS: usize = 4_000_000;
+
+impl NearestGrid {
+    /// Builds the grid for queries within `band` metres of `points`.
+    pub fn build(points: &[Vec3], band: f64) -> Self {
+        let mut lo = Vec3::repeat(f64::INFINITY);
+        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+        for p in points {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        lo -= Vec3::repeat(band);
+        hi += Vec3::repeat(band);
+        let ext = hi - lo;
+        // 2.5 mm cells, coarser for clouds so large that the grid would exceed its cap.
+        let resolution = 0.0025f64.max((ext.x * ext.y * ext.z / MAX_GRID_CELLS as f64).cbrt());
+        let dims = [0, 1, 2].map(|k| ((ext[k] / resolution).ceil() as usize).max(1));
+        let (nx, ny, nz) = (dims[0], dims[1], dims[2]);
+        // Each z-slab of cells is filled by one task from the points within the band of it.
+        let reach = band + resolution;
+        let slabs: Vec<Vec<u32>> = (0..nz)
+            .into_par_iter()
+            .map(|k| {
+                let zc = lo.z + (k as f64 + 0.5) * resolution;
+                let mut best = vec![(f64::INFINITY, u32::MAX); nx * ny];
+                for (idx, p) in points.iter().enumerate() {
+                    let dz = p.z - zc;
+                    if dz.abs() > reach {
+                        continue;
+                    }
+                    let r_xy = (reach * reach - dz * dz).sqrt();
+                    let i0 = (((p.x - r_xy - lo.x) / resolution).floor().max(0.0)) as usize;
+                    let i1 = ((((p.x + r_xy - lo.x) / resolution).ceil()) as usize).min(nx);
+                    let j0 = (((p.y - r_xy - lo.y) / resolution).floor().max(0.0)) as usize;
+                    let j1 = ((((p.y + r_xy - lo.y) / resolution).ceil()) as usize).min(ny);
+                    for j in j0..j1 {
+                        let dy = p.y - (lo.y + (j as f64 + 0.5) * resolution);
+                        for i in i0..i1 {
+                            let dx = p.x - (lo.x + (i as f64 + 0.5) * resolution);
+                            let d2 = dx * dx + dy * dy + dz * dz;
+                            let cell = &mut best[i + nx * j];
+                            // Ties go to the lower index (points are visited in order).
+                            if d2 < cell.0 {
+                                *cell = (d2, idx as u32);
+                            }
+                        }
+                    }
+                }
+                let band2 = band * band;
+                best.into_iter()
+                    .map(|(d2, i)| if d2 <= band2 { i } else { u32::MAX })
+                    .collect()
+            })
+            .collect();
+        Self {
+            origin: lo,
+            resolution,
+            dims,
+            cells: slabs.concat(),
+        }
+    }
+
+    /// The index of the point stored for the cell holding `q`, if any.
+    #[inline]
+    pub fn lookup(&self, q: &Vec3) -> Option<usize> {
+        let r = (q - self.origin) / self.resolution;
+        if r.x < 0.0 || r.y < 0.0 || r.z < 0.0 {
+            return None;
+        }
+        let (i, j, k) = (r.x as usize, r.y as usize, r.z as usize);
+        if i >= self.dims[0] || j >= self.dims[1] || k >= self.dims[2] {
+            return None;
+        }
+        let c = self.cells[i + self.dims[0] * (j + self.dims[1] * k)];
+        (c != u32::MAX).then_some(c as usize)
+    }
+}
+
+/// Checks that a point array is non-empty and finite.
+pub fn check_points(points: &[[f64; 3]], name: &str) -> Result<()> {
+    if points.is_empty() {
+        return Err(CoreError::invalid(format!(
+            "{name}: the point cloud is empty"
+        )));
+    }
+    let bad = points
+        .iter()
+        .filter(|p| !p.iter().all(|c| c.is_finite()))
+        .count();
+    if bad > 0 {
+        return Err(CoreError::invalid(format!(
+            "{name}: {bad} of {} points are NaN or infinite",
+            points.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Voxel-grid downsampling: the centroid of the points in each occupied voxel.
+///
+/// Deterministic: voxels are emitted in lexicographic order of their integer coordinates.
+///
+/// # Arguments
+/// * `points` - `(n, 3)` finite points, metres.
+/// * `voxel` - edge length of a voxel, metres, > 0.
+///
+/// # Returns
+/// `(m, 3)` points, `m ≤ n`.
+pub fn voxel_downsample(points: &[[f64; 3]], voxel: f64) -> Result<Vec<[f64; 3]>> {
+    check_points(points, "points")?;
+    if !(voxel.is_finite() && voxel > 0.0) {
+        return Err(CoreError::invalid(format!(
+            "voxel must be a positive length in metres, got {voxel}"
+        )));
+    }
+    let mut cells: BTreeMap<(i64, i64, i64), ([f64; 3], usize)> = BTreeMap::new();
+    for p in points {
+        let key = (
+            (p[0] / voxel).floor() as i64,
+            (p[1] / voxel).floor() as i64,
+            (p[2] / voxel).floor() as i64,
+        );
+        let e = cells.entry(key).or_insert(([0.0; 3], 0));
+        for k in 0..3 {
+            e.0[k] += p[k];
+        }
+        e.1 += 1;
+    }
+    Ok(cells
+        .values()
+        .map(|(s, n)| [s[0] / *n as f64, s[1] / *n as f64, s[2] / *n as f64])
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_is_exact() {
+        let pts: Vec<[f64; 3]> = (0..500)
+            .map(|i| {
+                let f = i as f64;
+                [(f * 0.37).sin(), (f * 0.11).cos(), (f * 0.05).sin() * 0.5]
+            })
+            .collect();
+        let cloud = ObjectCloud::new(&pts).unwrap();
+        let q = Vec3::new(0.1, 0.2, 0.05);
+        let brute = pts
+            .iter()
+            .map(|p| (Vec3::new(p[0], p[1], p[2]) - q).norm_squared())
+            .fold(f64::INFINITY, f64::min);
+        let (_, d2) = cloud.nearest(&q);
+        assert!((d2 - brute).abs() < 1e-12);
+        let within = cloud.within(&q, 0.3);
+        let brute_n = pts
+            .iter()
+            .filter(|p| (Vec3::new(p[0], p[1], p[2]) - q).norm() <= 0.3)
+            .count();
+        assert_eq!(within.len(), brute_n);
+    }
+
+    #[test]
+    fn band_grid_is_close_to_exact() {
+        let pts: Vec<[f64; 3]> = (0..800)
+            .map(|i| {
+                let f = i as f64;
+                [
+                    0.05 * (f * 0.37).sin(),
+                    0.05 * (f * 0.11).cos(),
+                    0.1 * (f * 0.05).sin().abs(),
+                ]
+            })
+            .collect();
+        let exact = ObjectCloud::new(&pts).unwrap();
+        let fast = ObjectCloud::new(&pts).unwrap().with_band_grid(0.02);
+        let mut checked = 0;
+        for i in 0..400 {
+            let f = i as f64;
+            let q = Vec3::new(
+                0.06 * (f * 0.7).sin(),
+                0.06 * (f * 1.3).cos(),
+                0.12 * (f * 0.9).sin().abs(),
+            );
+            let (_, d2) = exact.nearest(&q);
+            match fast.nearest_within_band(&q, 0.02) {
+                // Half a cell diagonal of slack (2.5 mm cells).
+                Some((_, f2)) => {
+                    assert!(f2.sqrt() <= d2.sqrt() + 0.0022 && f2 >= d2 - 1e-15);
+                    checked += 1;
+                }
+                None => assert!(d2.sqrt() > 0.02 - 0.0022),
+            }
+        }
+        assert!(checked > 50);
+    }
+
+    #[test]
+    fn empty_and_nan_are_rejected() {
+        assert!(ObjectCloud::new(&[]).is_err());
+        assert!(ObjectCloud::new(&[[0.0, f64::NAN, 0.0]]).is_err());
+        assert!(voxel_downsample(&[[0.0; 3]], 0.0).is_err());
+    }
+
+    #[test]
+    fn downsampling_keeps_one_point_per_voxel() {
+        let pts = vec![
+            [0.001, 0.001, 0.001],
+            [0.002, 0.002, 0.002],
+            [0.5, 0.5, 0.5],
+        ];
+        let out = voxel_downsample(&pts, 0.01).unwrap();
+        assert_eq!(out.len(), 2);
+        assert!((out[0][0] - 0.0015).abs() < 1e-12);
+    }
+}

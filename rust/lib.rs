@@ -1,0 +1,32 @@
+//! steingrasp core: the per-point and per-particle numerics of Stein variational grasp synthesis.
+//!
+//! Frames: clouds are in a world frame with +z up (metres). A grasp pose θ = (t, q) is the pose of
+//! the gripper's hand body frame in the world: +z approach, fingers close along ±y. Quaternions
+//! are `(w, x, y, z)`. Signed distances are negative inside the gripper.
+//!
+//! The modules, one concern each:
+//! - [`pose`]: quaternion rotation and its Jacobians.
+//! - [`cloud`]: the object cloud, its kd-tree and voxel downsampling.
+//! - [`icp`]: the SGD-ICP matching cost and its gradient.
+//! - [`gripper`]: the gripper description, inner surface S and preshapes.
+//! - [`sdf`]: signed-distance grids of the gripper's solid parts.
+//! - [`collision`]: the object and table collision penalty against the gripper.
+//! - [`svgd`]: kernels, annealing, Adam and one SVGD step.
+//! - [`planner`]: the AS-ICP planner.
+//! - [`camera`]: a ray-casting depth camera for partial views.
+
+pub mod camera;
+pub mod cloud;
+pub mod collision;
+pub mod error;
+pub mod gripper;
+pub mod icp;
+pub mod planner;
+pub mod pose;
+pub mod sdf;
+pub mod svgd;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use error::{CoreError, Result};

@@ -1,0 +1,442 @@
+//! Annealed Stein ICP (AS-ICP): SVGD over grasp poses driven by the ICP matching gradient, with
+//! a TCP-to-centroid pull and SDF collision avoidance, over several gripper preshapes.
+//!
+//! Each preshape gets its own particle group, optimised jointly (the kernel acts within a
+//! group). At the end every particle is scored with every preshape; its matching error is the
+//! minimum over the preshapes at which it does not collide with the cloud or the table, and
+//! particles are ranked collision-free first, then by that error. [`SteinIcp::step`] takes an
+//! optional extra score per particle so that a learned prior (the hybrid planner) can drive the
+//! same particle state between iterations.
+
+use crate::cloud::ObjectCloud;
+use crate::collision::{clearances, collision_penalty};
+use crate::error::{CoreError, Result};
+use crate::gripper::Gripper;
+use crate::icp::{matching_cost, matching_error, MatchParams};
+use crate::pose::{
+    contract, quaternion, random_quaternion, rotate, rotate_jacobian, state, transform, State, Vec3,
+};
+use crate::svgd::{annealing, apply, direction, median_bandwidth, Adam, Kernel};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// Parameters of the Stein ICP planners; `Default` holds the documented defaults.
+#[derive(Clone, Debug)]
+pub struct PlanParams {
+    /// Particles per preshape group.
+    pub particles: usize,
+    /// SVGD iterations K.
+    pub iterations: usize,
+    /// Mini-batch of inner-surface points per iteration.
+    pub batch: usize,
+    /// Mini-batch of object points for the collision penalty per iteration.
+    pub collision_batch: usize,
+    /// Matching cut-off and length scale.
+    pub matching: MatchParams,
+    /// Weight of the matching gradient (the paper's normalisation N).
+    pub match_weight: f64,
+    /// Weight of the TCP-to-centroid pull (per L², as the matching cost).
+    pub centroid_weight: f64,
+    /// Weight of the collision penalty (per L²).
+    pub collision_weight: f64,
+    /// Signed distances below this are penalised during optimisation, metres.
+    pub collision_margin: f64,
+    /// A final grasp must keep at least this distance to every object point, metres.
+    pub object_clearance: f64,
+    /// A final grasp must keep at least this height above the table, metres.
+    pub table_clearance: f64,
+    /// Standard deviation of the initial TCP positions around the centroid, metres.
+    pub init_spread: f64,
+    /// Initial approach directions with a z-component above this are redrawn (no grasps from
+    /// under the table).
+    pub max_approach_z: f64,
+    /// Adam learning rate.
+    pub learning_rate: f64,
+    /// Fixed translation bandwidth σ of the RBF kernel, metres.
+    pub bandwidth_t: f64,
+    /// Annealing cycles C and power p.
+    pub cycles: usize,
+    pub power: f64,
+    /// Seed of every random draw.
+    pub seed: u64,
+}
+
+impl Default for PlanParams {
+    fn default() -> Self {
+        Self {
+            particles: 32,
+            iterations: 100,
+            batch: 100,
+            collision_batch: 128,
+            matching: MatchParams::default(),
+            match_weight: 1.0,
+            centroid_weight: 0.05,
+            collision_weight: 1.0,
+            collision_margin: 0.004,
+            object_clearance: 0.001,
+            table_clearance: 0.003,
+            init_spread: 0.02,
+            max_approach_z: 0.2,
+            learning_rate: 0.01,
+            bandwidth_t: 0.02,
+            cycles: 10,
+            power: 10.0,
+            seed: 0,
+        }
+    }
+}
+
+impl PlanParams {
+    /// Rejects parameters that cannot work.
+    pub fn validate(&self) -> Result<()> {
+        let positive = [
+            ("particles", self.particles as f64),
+            ("iterations", self.iterations as f64),
+            ("batch", self.batch as f64),
+            ("learning_rate", self.learning_rate),
+            ("bandwidth_t", self.bandwidth_t),
+            ("cutoff", self.matching.cutoff),
+            ("length_scale", self.matching.length_scale),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(CoreError::invalid(format!(
+                    "{name} must be positive, got {v}"
+                )));
+            }
+        }
+        if self.particles > 100_000 || self.iterations > 100_000 {
+            return Err(CoreError::invalid(
+                "particles and iterations must each be at most 100000",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One final grasp of a plan.
+#[derive(Clone, Debug)]
+pub struct Grasp {
+    /// Hand pose θ = (t, q) in the world.
+    pub pose: State,
+    /// Index of the chosen preshape and its opening, metres.
+    pub preshape: usize,
+    pub width: f64,
+    /// Matching error at the chosen preshape (dimensionless, as the cost).
+    pub matching_error: f64,
+    /// Smallest signed distance of a cloud point, and height above the table, metres.
+    pub object_clearance: f64,
+    pub table_clearance: f64,
+    /// Whether the grasp is free at its preshape.
+    pub collision_free: bool,
+    /// The preshape group the particle was optimised in.
+    pub group: usize,
+}
+
+/// The particle state of a Stein ICP run; it persists between iterations.
+pub struct SteinIcp {
+    cloud: Arc<ObjectCloud>,
+    gripper: Arc<Gripper>,
+    params: PlanParams,
+    table_z: Option<f64>,
+    centroid: Vec3,
+    states: Vec<State>,
+    groups: Vec<usize>,
+    group_preshape: Vec<usize>,
+    adams: Vec<Adam>,
+    rngs: Vec<ChaCha8Rng>,
+    iteration: usize,
+}
+
+/// A 64-bit mix (SplitMix64) to derive independent per-particle seeds.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E3779B97F4A7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+    z ^ (z >> 31)
+}
+
+impl SteinIcp {
+    /// Draws the initial particles: uniform orientations (no approach from below), TCPs around
+    /// the centroid.
+    ///
+    /// # Arguments
+    /// * `preshapes` - the preshape of each group (AS-ICP: all of them; hybrid: one).
+    /// * `table_z` - the table height, `None` for no table.
+    /// * `centroid` - the object's centre; the cloud's centroid when `None`.
+    pub fn new(
+        cloud: Arc<ObjectCloud>,
+        gripper: Arc<Gripper>,
+        preshapes: Vec<usize>,
+        table_z: Option<f64>,
+        centroid: Option<Vec3>,
+        params: PlanParams,
+    ) -> Result<Self> {
+        params.validate()?;
+        if preshapes.is_empty() {
+            return Err(CoreError::invalid("at least one preshape is needed"));
+        }
+        for &p in &preshapes {
+            gripper.preshape(p)?;
+        }
+        if let Some(z) = table_z {
+            if !z.is_finite() {
+                return Err(CoreError::invalid(format!(
+                    "table_z must be finite, got {z}"
+                )));
+            }
+        }
+        let centroid = centroid.unwrap_or_else(|| cloud.centroid());
+        if !centroid.iter().all(|c| c.is_finite()) {
+            return Err(CoreError::invalid("centroid must be finite"));
+        }
+        let n = params.particles * preshapes.len();
+        let mut states = Vec::with_capacity(n);
+        let mut groups = Vec::with_capacity(n);
+        let mut rngs = Vec::with_capacity(n);
+        let spread = Normal::new(0.0, params.init_spread.max(0.0))
+            .map_err(|e| CoreError::invalid(format!("init_spread: {e}")))?;
+        for (g, _) in preshapes.iter().enumerate() {
+            for j in 0..params.particles {
+                let mut rng = ChaCha8Rng::seed_from_u64(mix(
+                    params.seed ^ mix(((g as u64) << 32) | j as u64)
+                ));
+                let q = loop {
+                    let q = random_quaternion(&mut rng);
+                    if rotate(&q, &Vec3::z()).z <= params.max_approach_z {
+                        break q;
+                    }
+                };
+                let tcp = centroid
+                    + Vec3::new(
+                        spread.sample(&mut rng),
+                        spread.sample(&mut rng),
+                        spread.sample(&mut rng),
+                    );
+                let t = tcp - rotate(&q, &gripper.tcp);
+                states.push(state(&t, &q));
+                groups.push(g);
+                rngs.push(rng);
+            }
+        }
+        Ok(Self {
+            cloud,
+            gripper,
+            params,
+            table_z,
+            centroid,
+            states,
+            groups,
+            group_preshape: preshapes,
+            adams: vec![Adam::default(); n],
+            rngs,
+            iteration: 0,
+        })
+    }
+
+    /// The particle states `(J_total, 7)`.
+    pub fn states(&self) -> &[State] {
+        &self.states
+    }
+
+    /// The preshape index of each particle's group.
+    pub fn particle_preshapes(&self) -> Vec<usize> {
+        self.groups
+            .iter()
+            .map(|&g| self.group_preshape[g])
+            .collect()
+    }
+
+    /// Iterations done so far.
+    pub fn iteration(&self) -> usize {
+        self.iteration
+    }
+
+    /// The planner's parameters.
+    pub fn params(&self) -> &PlanParams {
+        &self.params
+    }
+
+    /// The gradient of the potential U (matching, centroid pull, collision) of every particle on
+    /// fresh mini-batches; `∇log p = −∇U`.
+    fn potential_gradients(&mut self) -> Vec<State> {
+        let p = &self.params;
+        let cloud = &*self.cloud;
+        let gripper = &*self.gripper;
+        let (groups, group_preshape, table_z, centroid) = (
+            &self.groups,
+            &self.group_preshape,
+            self.table_z,
+            self.centroid,
+        );
+        let inv_l2 = 1.0 / (p.matching.length_scale * p.matching.length_scale);
+        self.rngs
+            .par_iter_mut()
+            .zip(self.states.par_iter())
+            .enumerate()
+            .map(|(i, (rng, theta))| {
+                let pre = &gripper.preshapes[group_preshape[groups[i]]];
+                let s = &pre.inner_surface;
+                let batch: Vec<usize> = (0..p.batch.min(s.len()))
+                    .map(|_| rng.random_range(0..s.len()))
+                    .collect();
+                let m = matching_cost(cloud, s, batch.into_iter(), theta, &p.matching);
+                let pts = cloud.points();
+                let sample: Vec<&Vec3> = (0..p.collision_batch.min(pts.len()))
+                    .map(|_| &pts[rng.random_range(0..pts.len())])
+                    .collect();
+                let c =
+                    collision_penalty(sample.into_iter(), pre, table_z, theta, p.collision_margin);
+                // Pull of the TCP towards the centroid: U_c = w ‖R tcp + t − c‖² / L².
+                let q = quaternion(theta);
+                let r = (transform(theta, &gripper.tcp) - centroid) * (2.0 * inv_l2);
+                let gq = contract(&r, &rotate_jacobian(&q, &gripper.tcp));
+                let mut g = [0.0; 7];
+                for a in 0..7 {
+                    let gc = if a < 3 { r[a] } else { gq[a - 3] };
+                    g[a] = p.match_weight * m.grad[a]
+                        + p.centroid_weight * gc
+                        + p.collision_weight * inv_l2 * c.grad[a];
+                }
+                g
+            })
+            .collect()
+    }
+
+    /// One SVGD iteration; `extra_score` (one per particle) is added to `∇log p`.
+    pub fn step(&mut self, extra_score: Option<&[State]>) -> Result<()> {
+        if let Some(e) = extra_score {
+            if e.len() != self.states.len() {
+                return Err(CoreError::invalid(format!(
+                    "extra_score has {} rows, expected {}",
+                    e.len(),
+                    self.states.len()
+                )));
+            }
+            if e.iter().any(|r| !r.iter().all(|v| v.is_finite())) {
+                return Err(CoreError::invalid("extra_score must be finite"));
+            }
+        }
+        let grads = self.potential_gradients();
+        let scores: Vec<State> = grads
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let mut s = [0.0; 7];
+                for a in 0..7 {
+                    s[a] = -g[a] + extra_score.map_or(0.0, |e| e[i][a]);
+                }
+                s
+            })
+            .collect();
+        let kernels: Vec<Kernel> = (0..self.group_preshape.len())
+            .map(|g| {
+                let members: Vec<State> = self
+                    .states
+                    .iter()
+                    .zip(&self.groups)
+                    .filter(|(_, &gg)| gg == g)
+                    .map(|(s, _)| *s)
+                    .collect();
+                Kernel {
+                    sigma_t: self.params.bandwidth_t,
+                    h_q: median_bandwidth(&members),
+                }
+            })
+            .collect();
+        let gamma = annealing(
+            self.iteration,
+            self.params.iterations,
+            self.params.cycles,
+            self.params.power,
+        );
+        let phi = direction(&self.states, &scores, &self.groups, &kernels, gamma);
+        let lr = self.params.learning_rate;
+        self.states
+            .par_iter_mut()
+            .zip(self.adams.par_iter_mut())
+            .zip(phi.par_iter())
+            .for_each(|((theta, adam), f)| {
+                let d = adam.step(f, lr);
+                apply(theta, &d);
+            });
+        self.iteration += 1;
+        Ok(())
+    }
+
+    /// Runs the remaining iterations.
+    pub fn run(&mut self) -> Result<()> {
+        while self.iteration < self.params.iterations {
+            self.step(None)?;
+        }
+        Ok(())
+    }
+
+    /// Scores every particle at every preshape and ranks them (collision-free first, then by the
+    /// matching error, then by particle index).
+    pub fn finish(&self, preshapes: Option<&[usize]>) -> Vec<Grasp> {
+        let all: Vec<usize> = (0..self.gripper.preshapes.len()).collect();
+        let candidates = preshapes.unwrap_or(&all);
+        let p = &self.params;
+        let mut grasps: Vec<Grasp> = self
+            .states
+            .par_iter()
+            .enumerate()
+            .map(|(i, theta)| {
+                let mut best: Option<Grasp> = None;
+                for &k in candidates {
+                    let pre = &self.gripper.preshapes[k];
+                    let err =
+                        matching_error(&self.cloud, &pre.inner_surface, theta, &p.matching).cost;
+                    let (obj, table) = clearances(&self.cloud, pre, self.table_z, theta);
+                    let free = obj > p.object_clearance && table > p.table_clearance;
+                    let g = Grasp {
+                        pose: *theta,
+                        preshape: k,
+                        width: pre.width,
+                        matching_error: err,
+                        object_clearance: obj,
+                        table_clearance: table,
+                        collision_free: free,
+                        group: self.groups[i],
+                    };
+                    let better = match &best {
+                        None => true,
+                        Some(b) => {
+                            (free && !b.collision_free)
+                                || (free == b.collision_free && err < b.matching_error)
+                        }
+                    };
+                    if better {
+                        best = Some(g);
+                    }
+                }
+                best.expect("at least one preshape")
+            })
+            .collect();
+        let order = |g: &Grasp| (!g.collision_free, g.matching_error);
+        grasps.sort_by(|a, b| {
+            order(a)
+                .partial_cmp(&order(b))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        grasps
+    }
+}
+
+/// Plans with AS-ICP over all preshapes of the gripper and returns the ranked grasps.
+pub fn plan_as_icp(
+    cloud: Arc<ObjectCloud>,
+    gripper: Arc<Gripper>,
+    table_z: Option<f64>,
+    centroid: Option<Vec3>,
+    params: PlanParams,
+) -> Result<Vec<Grasp>> {
+    let preshapes: Vec<usize> = (0..gripper.preshapes.len()).collect();
+    let mut run = SteinIcp::new(cloud, gripper, preshapes, table_z, centroid, params)?;
+    run.run()?;
+    Ok(run.finish(None))
+}

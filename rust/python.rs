@@ -1,0 +1,701 @@
+//! Python bindings (`steingrasp._core`): argument checks, the GIL released around batch work, and
+//! the one place where core errors become Python exceptions. A Rust panic is caught here and
+//! raised as `RuntimeError`; it never unwinds into Python.
+
+use crate::camera::{render, triangle_mesh, DepthCamera};
+use crate::cloud::{voxel_downsample, ObjectCloud};
+use crate::collision::{clearances, collision_penalty};
+use crate::error::CoreError;
+use crate::gripper::Gripper;
+use crate::icp::{matching_error, MatchParams};
+use crate::planner::{Grasp, PlanParams, SteinIcp};
+use crate::pose::{normalize, State, Vec3};
+use crate::svgd::{annealing, direction, median_bandwidth, Kernel};
+use nalgebra::Matrix4;
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+impl From<CoreError> for PyErr {
+    fn from(e: CoreError) -> PyErr {
+        match &e {
+            CoreError::InvalidInput(_) | CoreError::Format { .. } => {
+                PyValueError::new_err(e.to_string())
+            }
+            CoreError::Io { message, .. } if message.contains("No such file") => {
+                PyFileNotFoundError::new_err(e.to_string())
+            }
+            CoreError::Io { .. } => PyOSError::new_err(e.to_string()),
+        }
+    }
+}
+
+/// Runs `f` without the GIL, on `threads` threads when given, turning panics into RuntimeError.
+fn run_detached<T: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    f: impl FnOnce() -> crate::Result<T> + Send,
+) -> PyResult<T> {
+    let out = py.detach(move || {
+        catch_unwind(AssertUnwindSafe(|| match threads {
+            Some(0) => Err(CoreError::invalid("threads must be at least 1")),
+            Some(n) => rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| CoreError::invalid(format!("cannot start {n} threads: {e}")))?
+                .install(f),
+            None => f(),
+        }))
+    });
+    match out {
+        Ok(r) => r.map_err(PyErr::from),
+        Err(_) => Err(PyRuntimeError::new_err("internal error in steingrasp's core (a Rust panic); please report it with the input that caused it")),
+    }
+}
+
+/// Reads an `(n, 3)` float64 array into points, checking the shape and finiteness.
+fn points_arg(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<[f64; 3]>> {
+    let v = a.as_array();
+    if v.ncols() != 3 {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (n, 3), got {:?}",
+            v.shape()
+        )));
+    }
+    let pts: Vec<[f64; 3]> = v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    crate::cloud::check_points(&pts, name)?;
+    Ok(pts)
+}
+
+/// Reads an `(m, 7)` array of poses `(t, q)`; quaternions must be non-zero and are normalised.
+fn states_arg(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<State>> {
+    let v = a.as_array();
+    if v.ncols() != 7 {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (m, 7) = (tx, ty, tz, qw, qx, qy, qz), got {:?}",
+            v.shape()
+        )));
+    }
+    let mut out = Vec::with_capacity(v.nrows());
+    for (i, r) in v.rows().into_iter().enumerate() {
+        if !r.iter().all(|x| x.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "{name}: row {i} is not finite"
+            )));
+        }
+        let qn = (r[3] * r[3] + r[4] * r[4] + r[5] * r[5] + r[6] * r[6]).sqrt();
+        if qn < 1e-9 {
+            return Err(PyValueError::new_err(format!(
+                "{name}: row {i} has a zero quaternion"
+            )));
+        }
+        let q = normalize(&[r[3], r[4], r[5], r[6]]);
+        out.push([r[0], r[1], r[2], q[0], q[1], q[2], q[3]]);
+    }
+    Ok(out)
+}
+
+fn states_to_array(states: &[State]) -> Array2<f64> {
+    Array2::from_shape_fn((states.len(), 7), |(i, k)| states[i][k])
+}
+
+fn vecs_to_array(points: &[Vec3]) -> Array2<f64> {
+    Array2::from_shape_fn((points.len(), 3), |(i, k)| points[i][k])
+}
+
+/// Parses planner parameters from a dict, rejecting unknown keys.
+fn plan_params(params: Option<&Bound<'_, PyDict>>) -> PyResult<PlanParams> {
+    let mut p = PlanParams::default();
+    let Some(d) = params else { return Ok(p) };
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        let as_f = || -> PyResult<f64> {
+            v.extract::<f64>()
+                .map_err(|_| PyValueError::new_err(format!("parameter {key} must be a number")))
+        };
+        let as_u = || -> PyResult<usize> {
+            v.extract::<usize>().map_err(|_| {
+                PyValueError::new_err(format!("parameter {key} must be a non-negative integer"))
+            })
+        };
+        match key.as_str() {
+            "particles" => p.particles = as_u()?,
+            "iterations" => p.iterations = as_u()?,
+            "batch" => p.batch = as_u()?,
+            "collision_batch" => p.collision_batch = as_u()?,
+            "cutoff" => p.matching.cutoff = as_f()?,
+            "length_scale" => p.matching.length_scale = as_f()?,
+            "match_weight" => p.match_weight = as_f()?,
+            "centroid_weight" => p.centroid_weight = as_f()?,
+            "collision_weight" => p.collision_weight = as_f()?,
+            "collision_margin" => p.collision_margin = as_f()?,
+            "object_clearance" => p.object_clearance = as_f()?,
+            "table_clearance" => p.table_clearance = as_f()?,
+            "init_spread" => p.init_spread = as_f()?,
+            "max_approach_z" => p.max_approach_z = as_f()?,
+            "learning_rate" => p.learning_rate = as_f()?,
+            "bandwidth_t" => p.bandwidth_t = as_f()?,
+            "cycles" => p.cycles = as_u()?,
+            "power" => p.power = as_f()?,
+            "seed" => {
+                p.seed = v.extract::<u64>().map_err(|_| {
+                    PyValueError::new_err("seed must be a non-negative integer below 2**64")
+                })?
+            }
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown planner parameter {other:?}"
+                )))
+            }
+        }
+    }
+    p.validate()?;
+    Ok(p)
+}
+
+/// A parallel-jaw gripper loaded from its description file (`gripper.json`).
+#[pyclass(name = "Gripper", module = "steingrasp._core", frozen)]
+struct PyGripper {
+    inner: Arc<Gripper>,
+    path: PathBuf,
+}
+
+#[pymethods]
+impl PyGripper {
+    #[new]
+    #[pyo3(signature = (path, cache_path=None))]
+    fn new(py: Python<'_>, path: PathBuf, cache_path: Option<PathBuf>) -> PyResult<Self> {
+        let p = path.clone();
+        let g = run_detached(py, None, move || {
+            Gripper::from_file(&p, cache_path.as_deref())
+        })?;
+        Ok(Self {
+            inner: Arc::new(g),
+            path,
+        })
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name.clone()
+    }
+
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.path.clone()
+    }
+
+    #[getter]
+    fn widths(&self) -> Vec<f64> {
+        self.inner.widths()
+    }
+
+    #[getter]
+    fn tcp(&self) -> [f64; 3] {
+        self.inner.tcp.into()
+    }
+
+    #[getter]
+    fn closing_axis(&self) -> [f64; 3] {
+        self.inner.closing_axis.into()
+    }
+
+    #[getter]
+    fn max_width(&self) -> f64 {
+        self.inner.max_width
+    }
+
+    #[getter]
+    fn sdf_from_cache(&self) -> bool {
+        self.inner.sdf_from_cache
+    }
+
+    /// The inner-surface cloud S at preshape `preshape`, `(n, 3)`, hand frame.
+    fn inner_surface<'py>(
+        &self,
+        py: Python<'py>,
+        preshape: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        Ok(vecs_to_array(&self.inner.preshape(preshape)?.inner_surface).into_pyarray(py))
+    }
+
+    /// Vertices of the solid parts' convex hulls at preshape `preshape`, `(n, 3)`, hand frame.
+    fn hull_vertices<'py>(
+        &self,
+        py: Python<'py>,
+        preshape: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        Ok(vecs_to_array(&self.inner.preshape(preshape)?.hull_vertices).into_pyarray(py))
+    }
+
+    /// Signed distance (negative inside) and its gradient at hand-frame points, from the grid.
+    fn signed_distance<'py>(
+        &self,
+        py: Python<'py>,
+        points_local: PyReadonlyArray2<'py, f64>,
+        preshape: usize,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let pts = points_arg(&points_local, "points_local")?;
+        let pre = self.inner.preshape(preshape)?;
+        let (d, g): (Vec<f64>, Vec<Vec3>) =
+            pts.iter().map(|p| pre.sdf.query(&Vec3::from(*p))).unzip();
+        Ok((
+            Array1::from(d).into_pyarray(py),
+            vecs_to_array(&g).into_pyarray(py),
+        ))
+    }
+
+    /// Exact signed distance to the parry convex parts (slow; for checks of the grid).
+    fn exact_signed_distance<'py>(
+        &self,
+        py: Python<'py>,
+        points_local: PyReadonlyArray2<'py, f64>,
+        preshape: usize,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let pts = points_arg(&points_local, "points_local")?;
+        let pre = self.inner.preshape(preshape)?;
+        let d: Vec<f64> = pts
+            .iter()
+            .map(|p| crate::sdf::signed_distance_to_parts(&pre.parts, &Vec3::from(*p)))
+            .collect();
+        Ok(Array1::from(d).into_pyarray(py))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Gripper(name={:?}, preshapes={:?})",
+            self.inner.name,
+            self.inner.widths()
+        )
+    }
+}
+
+fn grasps_to_dict<'py>(py: Python<'py>, grasps: &[Grasp]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let poses: Vec<State> = grasps.iter().map(|g| g.pose).collect();
+    d.set_item("poses", states_to_array(&poses).into_pyarray(py))?;
+    d.set_item(
+        "preshape",
+        grasps
+            .iter()
+            .map(|g| g.preshape as i64)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "width",
+        grasps
+            .iter()
+            .map(|g| g.width)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "matching_error",
+        grasps
+            .iter()
+            .map(|g| g.matching_error)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "object_clearance",
+        grasps
+            .iter()
+            .map(|g| g.object_clearance)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "table_clearance",
+        grasps
+            .iter()
+            .map(|g| g.table_clearance)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "collision_free",
+        grasps
+            .iter()
+            .map(|g| g.collision_free)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "group",
+        grasps
+            .iter()
+            .map(|g| g.group as i64)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    Ok(d)
+}
+
+fn centroid_arg(c: Option<[f64; 3]>) -> Option<Vec3> {
+    c.map(Vec3::from)
+}
+
+/// The particle state of a Stein ICP run, kept in Rust between iterations.
+#[pyclass(name = "SteinIcp", module = "steingrasp._core")]
+struct PySteinIcp {
+    inner: Arc<Mutex<SteinIcp>>,
+    threads: Option<usize>,
+}
+
+#[pymethods]
+impl PySteinIcp {
+    #[new]
+    #[pyo3(signature = (cloud, gripper, preshapes, table_z=None, centroid=None, params=None, threads=None))]
+    fn new(
+        py: Python<'_>,
+        cloud: PyReadonlyArray2<'_, f64>,
+        gripper: &PyGripper,
+        preshapes: Vec<usize>,
+        table_z: Option<f64>,
+        centroid: Option<[f64; 3]>,
+        params: Option<&Bound<'_, PyDict>>,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
+        let pts = points_arg(&cloud, "cloud")?;
+        let p = plan_params(params)?;
+        let g = gripper.inner.clone();
+        let run = run_detached(py, threads, move || {
+            let c = Arc::new(ObjectCloud::new(&pts)?.with_band_grid(p.matching.cutoff));
+            SteinIcp::new(c, g, preshapes, table_z, centroid_arg(centroid), p)
+        })?;
+        Ok(Self {
+            inner: Arc::new(Mutex::new(run)),
+            threads,
+        })
+    }
+
+    /// One SVGD iteration; `extra_score` `(J, 7)` is added to ∇log p of each particle.
+    #[pyo3(signature = (extra_score=None))]
+    fn step(&self, py: Python<'_>, extra_score: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<()> {
+        let extra: Option<Vec<State>> = match extra_score {
+            None => None,
+            Some(a) => {
+                let v = a.as_array();
+                if v.ncols() != 7 {
+                    return Err(PyValueError::new_err(format!(
+                        "extra_score must have shape (J, 7), got {:?}",
+                        v.shape()
+                    )));
+                }
+                Some(
+                    v.rows()
+                        .into_iter()
+                        .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5], r[6]])
+                        .collect(),
+                )
+            }
+        };
+        let inner = self.inner.clone();
+        run_detached(py, self.threads, move || {
+            let mut s = inner
+                .lock()
+                .map_err(|_| CoreError::invalid("planner state is poisoned by an earlier error"))?;
+            s.step(extra.as_deref())
+        })
+    }
+
+    /// Runs the remaining iterations.
+    fn run(&self, py: Python<'_>) -> PyResult<()> {
+        let inner = self.inner.clone();
+        run_detached(py, self.threads, move || {
+            inner
+                .lock()
+                .map_err(|_| CoreError::invalid("planner state is poisoned"))?
+                .run()
+        })
+    }
+
+    /// The particle states `(J, 7)`, `(t, q)`.
+    #[getter]
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let s = self
+            .inner
+            .lock()
+            .map_err(|_| PyRuntimeError::new_err("planner state is poisoned"))?;
+        Ok(states_to_array(s.states()).into_pyarray(py))
+    }
+
+    /// The preshape index each particle is optimised with, `(J,)`.
+    #[getter]
+    fn particle_preshapes(&self) -> PyResult<Vec<usize>> {
+        Ok(self
+            .inner
+            .lock()
+            .map_err(|_| PyRuntimeError::new_err("planner state is poisoned"))?
+            .particle_preshapes())
+    }
+
+    #[getter]
+    fn iteration(&self) -> PyResult<usize> {
+        Ok(self
+            .inner
+            .lock()
+            .map_err(|_| PyRuntimeError::new_err("planner state is poisoned"))?
+            .iteration())
+    }
+
+    /// Scores every particle at the given preshapes (all when None) and ranks them.
+    #[pyo3(signature = (preshapes=None))]
+    fn finish<'py>(
+        &self,
+        py: Python<'py>,
+        preshapes: Option<Vec<usize>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let inner = self.inner.clone();
+        let grasps = run_detached(py, self.threads, move || {
+            let s = inner
+                .lock()
+                .map_err(|_| CoreError::invalid("planner state is poisoned"))?;
+            if let Some(p) = &preshapes {
+                if p.is_empty() {
+                    return Err(CoreError::invalid("preshapes must not be empty"));
+                }
+            }
+            Ok(s.finish(preshapes.as_deref()))
+        })?;
+        grasps_to_dict(py, &grasps)
+    }
+}
+
+/// Plans with AS-ICP over all preshapes; returns the ranked grasps as a dict of arrays.
+#[pyfunction]
+#[pyo3(signature = (cloud, gripper, table_z=None, centroid=None, params=None, threads=None))]
+fn plan_as_icp<'py>(
+    py: Python<'py>,
+    cloud: PyReadonlyArray2<'py, f64>,
+    gripper: &PyGripper,
+    table_z: Option<f64>,
+    centroid: Option<[f64; 3]>,
+    params: Option<&Bound<'py, PyDict>>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let pts = points_arg(&cloud, "cloud")?;
+    let p = plan_params(params)?;
+    let g = gripper.inner.clone();
+    let grasps = run_detached(py, threads, move || {
+        let c = Arc::new(ObjectCloud::new(&pts)?.with_band_grid(p.matching.cutoff));
+        crate::planner::plan_as_icp(c, g, table_z, centroid_arg(centroid), p)
+    })?;
+    grasps_to_dict(py, &grasps)
+}
+
+/// Matching cost over all of S at `preshape` and its gradient, for poses `(m, 7)`.
+#[pyfunction]
+#[pyo3(signature = (cloud, gripper, preshape, poses, cutoff=0.02, length_scale=0.01))]
+fn matching_cost<'py>(
+    py: Python<'py>,
+    cloud: PyReadonlyArray2<'py, f64>,
+    gripper: &PyGripper,
+    preshape: usize,
+    poses: PyReadonlyArray2<'py, f64>,
+    cutoff: f64,
+    length_scale: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    let pts = points_arg(&cloud, "cloud")?;
+    let states = states_arg(&poses, "poses")?;
+    let g = gripper.inner.clone();
+    let params = MatchParams {
+        cutoff,
+        length_scale,
+    };
+    let res = run_detached(py, None, move || {
+        use rayon::prelude::*;
+        let c = ObjectCloud::new(&pts)?;
+        let pre = g.preshape(preshape)?;
+        Ok(states
+            .par_iter()
+            .map(|s| matching_error(&c, &pre.inner_surface, s, &params))
+            .collect::<Vec<_>>())
+    })?;
+    let cost: Vec<f64> = res.iter().map(|r| r.cost).collect();
+    let grads: Vec<State> = res.iter().map(|r| r.grad).collect();
+    Ok((
+        Array1::from(cost).into_pyarray(py),
+        states_to_array(&grads).into_pyarray(py),
+    ))
+}
+
+/// Collision penalty of all cloud points and the table at `preshape`: `(penalty, grad (m, 7),
+/// object_clearance, table_clearance)`; clearances are exact for the grid over the whole cloud.
+#[pyfunction]
+#[pyo3(signature = (cloud, gripper, preshape, poses, table_z=None, margin=0.004))]
+#[allow(clippy::type_complexity)]
+fn collision<'py>(
+    py: Python<'py>,
+    cloud: PyReadonlyArray2<'py, f64>,
+    gripper: &PyGripper,
+    preshape: usize,
+    poses: PyReadonlyArray2<'py, f64>,
+    table_z: Option<f64>,
+    margin: f64,
+) -> PyResult<(
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+)> {
+    let pts = points_arg(&cloud, "cloud")?;
+    let states = states_arg(&poses, "poses")?;
+    let g = gripper.inner.clone();
+    let res = run_detached(py, None, move || {
+        use rayon::prelude::*;
+        let c = ObjectCloud::new(&pts)?;
+        let pre = g.preshape(preshape)?;
+        Ok(states
+            .par_iter()
+            .map(|s| {
+                let r = collision_penalty(c.points().iter(), pre, table_z, s, margin);
+                let (obj, table) = clearances(&c, pre, table_z, s);
+                (r.penalty, r.grad, obj, table)
+            })
+            .collect::<Vec<_>>())
+    })?;
+    let pen: Vec<f64> = res.iter().map(|r| r.0).collect();
+    let grads: Vec<State> = res.iter().map(|r| r.1).collect();
+    let obj: Vec<f64> = res.iter().map(|r| r.2).collect();
+    let table: Vec<f64> = res.iter().map(|r| r.3).collect();
+    Ok((
+        Array1::from(pen).into_pyarray(py),
+        states_to_array(&grads).into_pyarray(py),
+        Array1::from(obj).into_pyarray(py),
+        Array1::from(table).into_pyarray(py),
+    ))
+}
+
+/// The SVGD direction φ `(J, 7)` for particles and scores `(J, 7)` in one group.
+#[pyfunction]
+#[pyo3(signature = (particles, scores, bandwidth_t=0.02, h_q=None, gamma=1.0))]
+fn svgd_direction<'py>(
+    py: Python<'py>,
+    particles: PyReadonlyArray2<'py, f64>,
+    scores: PyReadonlyArray2<'py, f64>,
+    bandwidth_t: f64,
+    h_q: Option<f64>,
+    gamma: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let p = states_arg(&particles, "particles")?;
+    let s = scores.as_array();
+    if s.shape() != [p.len(), 7] {
+        return Err(PyValueError::new_err(format!(
+            "scores must have shape ({}, 7), got {:?}",
+            p.len(),
+            s.shape()
+        )));
+    }
+    let sc: Vec<State> = s
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5], r[6]])
+        .collect();
+    if !(bandwidth_t > 0.0) {
+        return Err(PyValueError::new_err("bandwidth_t must be positive"));
+    }
+    let phi = run_detached(py, None, move || {
+        let kernel = Kernel {
+            sigma_t: bandwidth_t,
+            h_q: h_q.unwrap_or_else(|| median_bandwidth(&p)),
+        };
+        Ok(direction(&p, &sc, &vec![0; p.len()], &[kernel], gamma))
+    })?;
+    Ok(states_to_array(&phi).into_pyarray(py))
+}
+
+/// The annealing factor γ(k) of a run of `iterations` steps.
+#[pyfunction(name = "annealing")]
+#[pyo3(signature = (k, iterations, cycles=10, power=10.0))]
+fn annealing_py(k: usize, iterations: usize, cycles: usize, power: f64) -> f64 {
+    annealing(k, iterations, cycles, power)
+}
+
+/// Renders a mesh (world frame) with a pinhole depth camera; returns `(n, 3)` world points.
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, cam_to_world, width=320, height=240, fov_y_deg=58.0, noise_std=0.0, seed=0, max_depth=5.0, threads=None))]
+#[allow(clippy::too_many_arguments)]
+fn render_depth<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, i64>,
+    cam_to_world: PyReadonlyArray2<'py, f64>,
+    width: usize,
+    height: usize,
+    fov_y_deg: f64,
+    noise_std: f64,
+    seed: u64,
+    max_depth: f64,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let v = points_arg(&vertices, "vertices")?;
+    let fa = faces.as_array();
+    if fa.ncols() != 3 {
+        return Err(PyValueError::new_err(format!(
+            "faces must have shape (f, 3), got {:?}",
+            fa.shape()
+        )));
+    }
+    let mut f = Vec::with_capacity(fa.nrows());
+    for r in fa.rows() {
+        if r.iter().any(|&i| i < 0 || i > u32::MAX as i64) {
+            return Err(PyValueError::new_err("faces: indices must be non-negative"));
+        }
+        f.push([r[0] as u32, r[1] as u32, r[2] as u32]);
+    }
+    let m = cam_to_world.as_array();
+    if m.shape() != [4, 4] {
+        return Err(PyValueError::new_err(format!(
+            "cam_to_world must have shape (4, 4), got {:?}",
+            m.shape()
+        )));
+    }
+    let mat = Matrix4::from_fn(|i, j| m[(i, j)]);
+    let camera = DepthCamera {
+        width,
+        height,
+        fov_y: fov_y_deg.to_radians(),
+        cam_to_world: mat,
+        max_depth,
+    };
+    let pts = run_detached(py, threads, move || {
+        let mesh = triangle_mesh(&v, &f)?;
+        render(&mesh, &camera, noise_std, seed)
+    })?;
+    Ok(Array2::from_shape_fn((pts.len(), 3), |(i, k)| pts[i][k]).into_pyarray(py))
+}
+
+/// Voxel-grid downsampling (centroid per voxel), deterministic order.
+#[pyfunction(name = "voxel_downsample")]
+fn voxel_downsample_py<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    voxel: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let pts = points_arg(&points, "points")?;
+    let out = run_detached(py, None, move || voxel_downsample(&pts, voxel))?;
+    Ok(Array2::from_shape_fn((out.len(), 3), |(i, k)| out[i][k]).into_pyarray(py))
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyGripper>()?;
+    m.add_class::<PySteinIcp>()?;
+    m.add_function(wrap_pyfunction!(plan_as_icp, m)?)?;
+    m.add_function(wrap_pyfunction!(matching_cost, m)?)?;
+    m.add_function(wrap_pyfunction!(collision, m)?)?;
+    m.add_function(wrap_pyfunction!(svgd_direction, m)?)?;
+    m.add_function(wrap_pyfunction!(annealing_py, m)?)?;
+    m.add_function(wrap_pyfunction!(render_depth, m)?)?;
+    m.add_function(wrap_pyfunction!(voxel_downsample_py, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
