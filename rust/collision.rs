@@ -48,9 +48,15 @@ pub fn collision_penalty<'a>(
         object_clearance: f64::INFINITY,
         table_clearance: f64::INFINITY,
     };
+    // Outside the grid a point is at least `padding` away; when that exceeds the margin it
+    // adds nothing, and skipping the lookup is the common case for a mini-batch.
+    let skip_outside = margin < preshape.sdf_padding;
     for p in points_world {
         let rel = p - t;
         let local = rotate_inv(&q, &rel);
+        if skip_outside && !preshape.sdf.contains(&local) {
+            continue;
+        }
         let (d, grad_local) = preshape.sdf.query(&local);
         out.object_clearance = out.object_clearance.min(d);
         if d < margin {
@@ -87,27 +93,77 @@ pub fn collision_penalty<'a>(
     out
 }
 
-/// Clearances of the gripper at `pose` against the whole cloud and the table.
+/// The cloud points that can touch the gripper at one pose, in the hand frame.
 ///
-/// Only cloud points within the grid's bounding sphere can touch the gripper; the kd-tree finds
-/// them, so this is exact for the grid and cheap for a large cloud.
+/// Found once with the kd-tree (within a sphere holding every preshape's grid box) and brought
+/// into the hand frame once, so checking several preshapes costs only grid lookups.
+pub struct NearbyPoints {
+    local: Vec<Vec3>,
+}
+
+impl NearbyPoints {
+    /// Collects the cloud points near the hand at `pose` for the given preshapes.
+    pub fn new(cloud: &ObjectCloud, preshapes: &[&Preshape], pose: &State) -> Self {
+        let mut lo = Vec3::repeat(f64::INFINITY);
+        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+        for p in preshapes {
+            lo = lo.inf(&p.sdf.origin);
+            hi = hi.sup(&p.sdf.upper());
+        }
+        let center = (lo + hi) * 0.5;
+        let radius = (hi - lo).norm() * 0.5;
+        let near = cloud.within(&crate::pose::transform(pose, &center), radius);
+        let pts = cloud.points();
+        Self {
+            local: near
+                .iter()
+                .map(|&i| inverse_transform(pose, &pts[i]))
+                .collect(),
+        }
+    }
+
+    /// `(object_clearance, table_clearance)` of `preshape` at `pose`.
+    ///
+    /// A point outside the grid box is at least the grid padding away, so the object clearance
+    /// is exact up to that padding (`+∞` when no point is that close).
+    pub fn clearances(
+        &self,
+        preshape: &Preshape,
+        table_z: Option<f64>,
+        pose: &State,
+    ) -> (f64, f64) {
+        let obj = self
+            .local
+            .iter()
+            .filter(|l| preshape.sdf.contains(l))
+            .map(|l| preshape.sdf.query(l).0)
+            .fold(f64::INFINITY, f64::min);
+        (obj, table_clearance(preshape, table_z, pose))
+    }
+}
+
+/// Height of the gripper's lowest point above the table (`+∞` without a table).
+pub fn table_clearance(preshape: &Preshape, table_z: Option<f64>, pose: &State) -> f64 {
+    let q = quaternion(pose);
+    let tz = translation(pose).z;
+    match table_z {
+        Some(z0) => preshape
+            .hull_vertices
+            .iter()
+            .map(|v| rotate(&q, v).z + tz - z0)
+            .fold(f64::INFINITY, f64::min),
+        None => f64::INFINITY,
+    }
+}
+
+/// Clearances of the gripper at `pose` against the whole cloud and the table (one preshape).
 pub fn clearances(
     cloud: &ObjectCloud,
     preshape: &Preshape,
     table_z: Option<f64>,
     pose: &State,
 ) -> (f64, f64) {
-    let center_world = crate::pose::transform(pose, &preshape.sdf.center());
-    let near = cloud.within(&center_world, preshape.sdf.bounding_radius());
-    let pts = cloud.points();
-    let r = collision_penalty(
-        near.iter().map(|&i| &pts[i]),
-        preshape,
-        table_z,
-        pose,
-        f64::NEG_INFINITY,
-    );
-    (r.object_clearance, r.table_clearance)
+    NearbyPoints::new(cloud, &[preshape], pose).clearances(preshape, table_z, pose)
 }
 
 /// The signed distance of world points to the gripper at `pose` (for checks and tests).

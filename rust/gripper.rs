@@ -64,6 +64,8 @@ pub struct Preshape {
     pub parts: Vec<ConvexPolyhedron>,
     /// Signed distance of the solid parts, hand frame.
     pub sdf: SdfGrid,
+    /// Margin of the grid around the parts, metres: points outside the grid are at least this far.
+    pub sdf_padding: f64,
 }
 
 /// A parallel-jaw gripper with its preshapes.
@@ -201,6 +203,7 @@ impl Gripper {
                 inner_surface,
                 hull_vertices,
                 parts,
+                sdf_padding: file.sdf.padding,
                 sdf: SdfGrid {
                     origin: Vec3::zeros(),
                     resolution: file.sdf.resolution,

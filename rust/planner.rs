@@ -9,7 +9,7 @@
 //! same particle state between iterations.
 
 use crate::cloud::ObjectCloud;
-use crate::collision::{clearances, collision_penalty};
+use crate::collision::{collision_penalty, NearbyPoints};
 use crate::error::{CoreError, Result};
 use crate::gripper::Gripper;
 use crate::icp::{matching_cost, matching_error, MatchParams};
@@ -386,12 +386,33 @@ impl SteinIcp {
             .par_iter()
             .enumerate()
             .map(|(i, theta)| {
+                // Errors first; then clearances in ascending order of error, stopping at the
+                // first free preshape (it is the best), which usually needs one or two checks.
+                let mut scored: Vec<(usize, f64)> = candidates
+                    .iter()
+                    .map(|&k| {
+                        (
+                            k,
+                            matching_error(
+                                &self.cloud,
+                                &self.gripper.preshapes[k].inner_surface,
+                                theta,
+                                &p.matching,
+                            )
+                            .cost,
+                        )
+                    })
+                    .collect();
+                scored.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+                let pres: Vec<&crate::gripper::Preshape> = candidates
+                    .iter()
+                    .map(|&k| &self.gripper.preshapes[k])
+                    .collect();
+                let near = NearbyPoints::new(&self.cloud, &pres, theta);
                 let mut best: Option<Grasp> = None;
-                for &k in candidates {
+                for &(k, err) in &scored {
                     let pre = &self.gripper.preshapes[k];
-                    let err =
-                        matching_error(&self.cloud, &pre.inner_surface, theta, &p.matching).cost;
-                    let (obj, table) = clearances(&self.cloud, pre, self.table_z, theta);
+                    let (obj, table) = near.clearances(pre, self.table_z, theta);
                     let free = obj > p.object_clearance && table > p.table_clearance;
                     let g = Grasp {
                         pose: *theta,
@@ -403,15 +424,11 @@ impl SteinIcp {
                         collision_free: free,
                         group: self.groups[i],
                     };
-                    let better = match &best {
-                        None => true,
-                        Some(b) => {
-                            (free && !b.collision_free)
-                                || (free == b.collision_free && err < b.matching_error)
-                        }
-                    };
-                    if better {
+                    if best.is_none() || free {
                         best = Some(g);
+                    }
+                    if free {
+                        break;
                     }
                 }
                 best.expect("at least one preshape")

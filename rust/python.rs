@@ -35,20 +35,28 @@ impl From<CoreError> for PyErr {
     }
 }
 
-/// Runs `f` without the GIL, on `threads` threads when given, turning panics into RuntimeError.
+/// A dedicated rayon pool of `threads` threads, or `None` for rayon's global pool.
+fn thread_pool(threads: Option<usize>) -> PyResult<Option<Arc<rayon::ThreadPool>>> {
+    match threads {
+        None => Ok(None),
+        Some(0) => Err(PyValueError::new_err("threads must be at least 1")),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(|p| Some(Arc::new(p)))
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} threads: {e}"))),
+    }
+}
+
+/// Runs `f` without the GIL, in `pool` when given, turning panics into RuntimeError.
 fn run_detached<T: Send>(
     py: Python<'_>,
-    threads: Option<usize>,
+    pool: Option<&rayon::ThreadPool>,
     f: impl FnOnce() -> crate::Result<T> + Send,
 ) -> PyResult<T> {
     let out = py.detach(move || {
-        catch_unwind(AssertUnwindSafe(|| match threads {
-            Some(0) => Err(CoreError::invalid("threads must be at least 1")),
-            Some(n) => rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| CoreError::invalid(format!("cannot start {n} threads: {e}")))?
-                .install(f),
+        catch_unwind(AssertUnwindSafe(|| match pool {
+            Some(p) => p.install(f),
             None => f(),
         }))
     });
@@ -346,7 +354,7 @@ fn centroid_arg(c: Option<[f64; 3]>) -> Option<Vec3> {
 #[pyclass(name = "SteinIcp", module = "steingrasp._core")]
 struct PySteinIcp {
     inner: Arc<Mutex<SteinIcp>>,
-    threads: Option<usize>,
+    pool: Option<Arc<rayon::ThreadPool>>,
 }
 
 #[pymethods]
@@ -366,13 +374,14 @@ impl PySteinIcp {
         let pts = points_arg(&cloud, "cloud")?;
         let p = plan_params(params)?;
         let g = gripper.inner.clone();
-        let run = run_detached(py, threads, move || {
+        let pool = thread_pool(threads)?;
+        let run = run_detached(py, pool.as_deref(), move || {
             let c = Arc::new(ObjectCloud::new(&pts)?.with_band_grid(p.matching.cutoff));
             SteinIcp::new(c, g, preshapes, table_z, centroid_arg(centroid), p)
         })?;
         Ok(Self {
             inner: Arc::new(Mutex::new(run)),
-            threads,
+            pool,
         })
     }
 
@@ -398,7 +407,7 @@ impl PySteinIcp {
             }
         };
         let inner = self.inner.clone();
-        run_detached(py, self.threads, move || {
+        run_detached(py, self.pool.as_deref(), move || {
             let mut s = inner
                 .lock()
                 .map_err(|_| CoreError::invalid("planner state is poisoned by an earlier error"))?;
@@ -409,7 +418,7 @@ impl PySteinIcp {
     /// Runs the remaining iterations.
     fn run(&self, py: Python<'_>) -> PyResult<()> {
         let inner = self.inner.clone();
-        run_detached(py, self.threads, move || {
+        run_detached(py, self.pool.as_deref(), move || {
             inner
                 .lock()
                 .map_err(|_| CoreError::invalid("planner state is poisoned"))?
@@ -454,7 +463,7 @@ impl PySteinIcp {
         preshapes: Option<Vec<usize>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let inner = self.inner.clone();
-        let grasps = run_detached(py, self.threads, move || {
+        let grasps = run_detached(py, self.pool.as_deref(), move || {
             let s = inner
                 .lock()
                 .map_err(|_| CoreError::invalid("planner state is poisoned"))?;
@@ -484,7 +493,8 @@ fn plan_as_icp<'py>(
     let pts = points_arg(&cloud, "cloud")?;
     let p = plan_params(params)?;
     let g = gripper.inner.clone();
-    let grasps = run_detached(py, threads, move || {
+    let pool = thread_pool(threads)?;
+    let grasps = run_detached(py, pool.as_deref(), move || {
         let c = Arc::new(ObjectCloud::new(&pts)?.with_band_grid(p.matching.cutoff));
         crate::planner::plan_as_icp(c, g, table_z, centroid_arg(centroid), p)
     })?;
@@ -666,7 +676,8 @@ fn render_depth<'py>(
         cam_to_world: mat,
         max_depth,
     };
-    let pts = run_detached(py, threads, move || {
+    let pool = thread_pool(threads)?;
+    let pts = run_detached(py, pool.as_deref(), move || {
         let mesh = triangle_mesh(&v, &f)?;
         render(&mesh, &camera, noise_std, seed)
     })?;

@@ -89,6 +89,13 @@ impl SdfGrid {
         self.values[i + self.dims[0] * (j + self.dims[1] * k)] as f64
     }
 
+    /// Whether a hand-frame point lies inside the grid's box (where distances are sampled).
+    #[inline]
+    pub fn contains(&self, p_local: &Vec3) -> bool {
+        let r = (p_local - self.origin) / self.resolution;
+        (0..3).all(|a| r[a] >= 0.0 && r[a] <= (self.dims[a] - 1) as f64)
+    }
+
     /// Signed distance and its gradient at a hand-frame point (trilinear).
     ///
     /// Outside the grid the distance is that at the nearest grid point plus the distance to the

@@ -61,7 +61,12 @@ pub struct Kernel {
 }
 
 impl Kernel {
-    /// `k(θ_j, θ_i)` and its gradient with respect to θ_j.
+    /// `k(θ_j, θ_i)` and the repulsion it exerts on θ_i: `−∇_{θ_i} k`, its quaternion part
+    /// projected onto the tangent space at `q_i`.
+    ///
+    /// For the translation RBF this equals SVGD's `∇_{θ_j} k(θ_j, θ_i)`. For the quaternion
+    /// kernel `∇_{q_j} k = 2k (q_i·q_j) q_i / h` is parallel to `q_i` and would vanish under the
+    /// projection, so the symmetric form `−∇_{q_i} k` is used, which pushes `q_i` away from `q_j`.
     #[inline]
     pub fn eval(&self, theta_j: &State, theta_i: &State) -> (f64, State) {
         let mut dt2 = 0.0;
@@ -76,7 +81,7 @@ impl Kernel {
             g[a] = -k * (theta_j[a] - theta_i[a]) / (self.sigma_t * self.sigma_t);
         }
         for a in 0..4 {
-            g[3 + a] = k * 2.0 * qd * theta_i[3 + a] / self.h_q;
+            g[3 + a] = -k * 2.0 * qd * (theta_j[3 + a] - qd * theta_i[3 + a]) / self.h_q;
         }
         (k, g)
     }
@@ -181,7 +186,7 @@ mod tests {
     }
 
     #[test]
-    fn kernel_gradient_matches_finite_differences() {
+    fn kernel_repulsion_is_minus_the_gradient_in_theta_i() {
         let kern = Kernel {
             sigma_t: 0.03,
             h_q: 0.4,
@@ -192,13 +197,23 @@ mod tests {
         let b: State = [0.03, -0.01, 0.02, qb[0], qb[1], qb[2], qb[3]];
         let (_, g) = kern.eval(&a, &b);
         let h = 1e-7;
+        let mut fd = [0.0; 7];
         for k in 0..7 {
-            let mut p = a;
-            let mut m = a;
+            let mut p = b;
+            let mut m = b;
             p[k] += h;
             m[k] -= h;
-            let fd = (kern.eval(&p, &b).0 - kern.eval(&m, &b).0) / (2.0 * h);
-            assert!((fd - g[k]).abs() < 1e-6, "component {k}: {fd} vs {}", g[k]);
+            fd[k] = -(kern.eval(&a, &p).0 - kern.eval(&a, &m).0) / (2.0 * h);
+        }
+        let fq = project_tangent(&qb, &[fd[3], fd[4], fd[5], fd[6]]);
+        fd[3..].copy_from_slice(&fq);
+        for k in 0..7 {
+            assert!(
+                (fd[k] - g[k]).abs() < 1e-6,
+                "component {k}: {} vs {}",
+                fd[k],
+                g[k]
+            );
         }
         // Sign invariance: −q is the same rotation.
         let mut b_neg = b;
@@ -206,6 +221,28 @@ mod tests {
             *v = -*v;
         }
         assert!((kern.eval(&a, &b).0 - kern.eval(&a, &b_neg).0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rotations_repel_too() {
+        let qa = normalize(&[1.0, 0.05, 0.0, 0.0]);
+        let qb = normalize(&[1.0, -0.05, 0.0, 0.0]);
+        let p: Vec<State> = vec![
+            [0.0, 0.0, 0.0, qa[0], qa[1], qa[2], qa[3]],
+            [0.0, 0.0, 0.0, qb[0], qb[1], qb[2], qb[3]],
+        ];
+        let phi = direction(
+            &p,
+            &[[0.0; 7]; 2],
+            &[0, 0],
+            &[Kernel {
+                sigma_t: 0.03,
+                h_q: 0.1,
+            }],
+            1.0,
+        );
+        // q_a has x > 0 and must move further to +x; q_b to −x.
+        assert!(phi[0][4] > 1e-3 && phi[1][4] < -1e-3, "{:?}", phi);
     }
 
     #[test]
