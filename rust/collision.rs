@@ -142,6 +142,17 @@ impl NearbyPoints {
     }
 }
 
+impl NearbyPoints {
+    /// Number of the points inside the closing region of `preshape`.
+    pub fn count_in_closing_box(&self, preshape: &Preshape) -> usize {
+        let (lo, hi) = preshape.closing_box;
+        self.local
+            .iter()
+            .filter(|l| (0..3).all(|k| l[k] >= lo[k] && l[k] <= hi[k]))
+            .count()
+    }
+}
+
 /// Height of the gripper's lowest point above the table (`+∞` without a table).
 pub fn table_clearance(preshape: &Preshape, table_z: Option<f64>, pose: &State) -> f64 {
     let q = quaternion(pose);

@@ -66,6 +66,10 @@ pub struct Preshape {
     pub sdf: SdfGrid,
     /// Margin of the grid around the parts, metres: points outside the grid are at least this far.
     pub sdf_padding: f64,
+    /// The closing region between the pads, an axis-aligned box `(lo, hi)` in the hand frame:
+    /// the pads' extent across and along the approach, the gap between them along the closing
+    /// axis. An object point in it is held when the fingers close.
+    pub closing_box: (Vec3, Vec3),
 }
 
 /// A parallel-jaw gripper with its preshapes.
@@ -204,6 +208,7 @@ impl Gripper {
                 hull_vertices,
                 parts,
                 sdf_padding: file.sdf.padding,
+                closing_box: closing_box(&file.inner_surface, &axis, width),
                 sdf: SdfGrid {
                     origin: Vec3::zeros(),
                     resolution: file.sdf.resolution,
@@ -269,6 +274,26 @@ impl Gripper {
             ))
         })
     }
+}
+
+/// The box between the pads at opening `width` (see [`Preshape::closing_box`]).
+fn closing_box(surface: &InnerSurfaceFile, axis: &Vec3, width: f64) -> (Vec3, Vec3) {
+    let mut lo = Vec3::repeat(f64::INFINITY);
+    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+    for (p, s) in surface.points.iter().zip(&surface.closing_sign) {
+        if *s != 0 {
+            lo = lo.inf(&Vec3::from(*p));
+            hi = hi.sup(&Vec3::from(*p));
+        }
+    }
+    // Along the closing axis the box is the gap itself.
+    for k in 0..3 {
+        if axis[k].abs() > 0.5 {
+            lo[k] = -0.5 * width;
+            hi[k] = 0.5 * width;
+        }
+    }
+    (lo, hi)
 }
 
 fn read_cache(path: &Path, key: u64, gripper: &Gripper) -> std::io::Result<Vec<SdfGrid>> {

@@ -11,9 +11,14 @@
 //! - [`gripper`]: the gripper description, inner surface S and preshapes.
 //! - [`sdf`]: signed-distance grids of the gripper's solid parts.
 //! - [`collision`]: the object and table collision penalty against the gripper.
+//! - [`occlusion`]: the unknown space behind the observed surface, seen from the viewpoint.
 //! - [`svgd`]: kernels, annealing, Adam and one SVGD step.
 //! - [`planner`]: the AS-ICP planner.
 //! - [`camera`]: a ray-casting depth camera for partial views.
+
+// Component loops over 3- and 7-vectors read better indexed; NaN-rejecting `!(x > 0.0)` checks
+// are deliberate.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod camera;
 pub mod cloud;
@@ -21,6 +26,7 @@ pub mod collision;
 pub mod error;
 pub mod gripper;
 pub mod icp;
+pub mod occlusion;
 pub mod planner;
 pub mod pose;
 pub mod sdf;

@@ -13,6 +13,7 @@ use crate::collision::{collision_penalty, NearbyPoints};
 use crate::error::{CoreError, Result};
 use crate::gripper::Gripper;
 use crate::icp::{matching_cost, matching_error, MatchParams};
+use crate::occlusion::Occlusion;
 use crate::pose::{
     contract, quaternion, random_quaternion, rotate, rotate_jacobian, state, transform, State, Vec3,
 };
@@ -60,6 +61,9 @@ pub struct PlanParams {
     /// Annealing cycles C and power p.
     pub cycles: usize,
     pub power: f64,
+    /// A grasp holds something only with at least this many cloud points between its pads;
+    /// grasps with fewer rank after those with enough.
+    pub min_points_in_grasp: usize,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -73,7 +77,7 @@ impl Default for PlanParams {
             collision_batch: 128,
             matching: MatchParams::default(),
             match_weight: 1.0,
-            centroid_weight: 0.05,
+            centroid_weight: 1.0,
             collision_weight: 1.0,
             collision_margin: 0.004,
             object_clearance: 0.001,
@@ -84,6 +88,7 @@ impl Default for PlanParams {
             bandwidth_t: 0.02,
             cycles: 10,
             power: 10.0,
+            min_points_in_grasp: 10,
             seed: 0,
         }
     }
@@ -132,8 +137,13 @@ pub struct Grasp {
     pub table_clearance: f64,
     /// Whether the grasp is free at its preshape.
     pub collision_free: bool,
+    /// Cloud points inside the closing region between the pads.
+    pub points_in_grasp: usize,
     /// The preshape group the particle was optimised in.
     pub group: usize,
+    /// How deep the gripper reaches into the occluded space behind the observed surface
+    /// (beyond the tolerance), metres; ≤ 0 when it stays in seen space, −∞ without a viewpoint.
+    pub occluded_depth: f64,
 }
 
 /// The particle state of a Stein ICP run; it persists between iterations.
@@ -149,6 +159,7 @@ pub struct SteinIcp {
     adams: Vec<Adam>,
     rngs: Vec<ChaCha8Rng>,
     iteration: usize,
+    occlusion: Option<Occlusion>,
 }
 
 /// A 64-bit mix (SplitMix64) to derive independent per-particle seeds.
@@ -234,7 +245,20 @@ impl SteinIcp {
             adams: vec![Adam::default(); n],
             rngs,
             iteration: 0,
+            occlusion: None,
         })
+    }
+
+    /// Treats the space behind the observed surface, seen from `viewpoint` (the camera position
+    /// in the cloud's frame), as an obstacle; `tolerance` metres of depth are allowed.
+    pub fn with_viewpoint(mut self, viewpoint: Vec3, tolerance: f64) -> Result<Self> {
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
+            return Err(CoreError::invalid(format!(
+                "occlusion tolerance must be a non-negative length, got {tolerance}"
+            )));
+        }
+        self.occlusion = Some(Occlusion::new(self.cloud.points(), viewpoint, tolerance)?);
+        Ok(self)
     }
 
     /// The particle states `(J_total, 7)`.
@@ -273,6 +297,7 @@ impl SteinIcp {
             self.centroid,
         );
         let inv_l2 = 1.0 / (p.matching.length_scale * p.matching.length_scale);
+        let occlusion = self.occlusion.as_ref();
         self.rngs
             .par_iter_mut()
             .zip(self.states.par_iter())
@@ -283,7 +308,12 @@ impl SteinIcp {
                 let batch: Vec<usize> = (0..p.batch.min(s.len()))
                     .map(|_| rng.random_range(0..s.len()))
                     .collect();
-                let m = matching_cost(cloud, s, batch.into_iter(), theta, &p.matching);
+                let m = matching_cost(cloud, s, batch.iter().copied(), theta, &p.matching);
+                // The occluded space is probed with the same pad points and the hull corners.
+                let occ = occlusion.map(|o| {
+                    let probes = batch.iter().map(|&k| &s[k]).chain(&pre.hull_vertices);
+                    occlusion_penalty(o, probes, theta, p.collision_margin)
+                });
                 let pts = cloud.points();
                 let sample: Vec<&Vec3> = (0..p.collision_batch.min(pts.len()))
                     .map(|_| &pts[rng.random_range(0..pts.len())])
@@ -297,9 +327,10 @@ impl SteinIcp {
                 let mut g = [0.0; 7];
                 for a in 0..7 {
                     let gc = if a < 3 { r[a] } else { gq[a - 3] };
+                    let go = occ.map_or(0.0, |o| o[a]);
                     g[a] = p.match_weight * m.grad[a]
                         + p.centroid_weight * gc
-                        + p.collision_weight * inv_l2 * c.grad[a];
+                        + p.collision_weight * inv_l2 * (c.grad[a] + go);
                 }
                 g
             })
@@ -413,7 +444,15 @@ impl SteinIcp {
                 for &(k, err) in &scored {
                     let pre = &self.gripper.preshapes[k];
                     let (obj, table) = near.clearances(pre, self.table_z, theta);
-                    let free = obj > p.object_clearance && table > p.table_clearance;
+                    let occluded = self.occlusion.as_ref().map_or(f64::NEG_INFINITY, |o| {
+                        pre.inner_surface
+                            .iter()
+                            .chain(&pre.hull_vertices)
+                            .map(|s| o.behind(&transform(theta, s)).0)
+                            .fold(f64::NEG_INFINITY, f64::max)
+                    });
+                    let free =
+                        obj > p.object_clearance && table > p.table_clearance && occluded <= 0.0;
                     let g = Grasp {
                         pose: *theta,
                         preshape: k,
@@ -422,19 +461,30 @@ impl SteinIcp {
                         object_clearance: obj,
                         table_clearance: table,
                         collision_free: free,
+                        points_in_grasp: near.count_in_closing_box(pre),
                         group: self.groups[i],
+                        occluded_depth: occluded,
                     };
-                    if best.is_none() || free {
+                    // Preference: free and holding something, then free, then the rest; within
+                    // a class the lowest error (the scan goes by ascending error).
+                    let class = |g: &Grasp| {
+                        (g.collision_free as u8) * 2
+                            + (g.points_in_grasp >= p.min_points_in_grasp) as u8
+                                * g.collision_free as u8
+                    };
+                    let done = class(&g) == 2 + 1;
+                    if best.as_ref().is_none_or(|b| class(&g) > class(b)) {
                         best = Some(g);
                     }
-                    if free {
+                    if done {
                         break;
                     }
                 }
                 best.expect("at least one preshape")
             })
             .collect();
-        let order = |g: &Grasp| (!g.collision_free, g.matching_error);
+        let holds = |g: &Grasp| g.collision_free && g.points_in_grasp >= p.min_points_in_grasp;
+        let order = |g: &Grasp| (!holds(g), !g.collision_free, g.matching_error);
         grasps.sort_by(|a, b| {
             order(a)
                 .partial_cmp(&order(b))
@@ -442,6 +492,33 @@ impl SteinIcp {
         });
         grasps
     }
+}
+
+/// Penalty gradient `∂/∂θ Σ max(0, b + margin)²` of gripper points `s` (hand frame) whose depth
+/// behind the observed surface `b` comes within `margin` of the tolerance.
+fn occlusion_penalty<'a>(
+    occlusion: &Occlusion,
+    points_local: impl Iterator<Item = &'a Vec3>,
+    theta: &State,
+    margin: f64,
+) -> State {
+    let q = quaternion(theta);
+    let mut g = [0.0; 7];
+    for s in points_local {
+        let (b, dir) = occlusion.behind(&transform(theta, s));
+        let v = b + margin;
+        if v > 0.0 {
+            let r = dir * (2.0 * v);
+            let gq = contract(&r, &rotate_jacobian(&q, s));
+            for a in 0..3 {
+                g[a] += r[a];
+            }
+            for a in 0..4 {
+                g[3 + a] += gq[a];
+            }
+        }
+    }
+    g
 }
 
 /// Plans with AS-ICP over all preshapes of the gripper and returns the ranked grasps.

@@ -21,6 +21,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+/// A `(values (n,), gradients (n, k))` pair of arrays.
+type ValuesAndGradients<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
 impl From<CoreError> for PyErr {
     fn from(e: CoreError) -> PyErr {
         match &e {
@@ -150,6 +153,7 @@ fn plan_params(params: Option<&Bound<'_, PyDict>>) -> PyResult<PlanParams> {
             "bandwidth_t" => p.bandwidth_t = as_f()?,
             "cycles" => p.cycles = as_u()?,
             "power" => p.power = as_f()?,
+            "min_points_in_grasp" => p.min_points_in_grasp = as_u()?,
             "seed" => {
                 p.seed = v.extract::<u64>().map_err(|_| {
                     PyValueError::new_err("seed must be a non-negative integer below 2**64")
@@ -247,7 +251,7 @@ impl PyGripper {
         py: Python<'py>,
         points_local: PyReadonlyArray2<'py, f64>,
         preshape: usize,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<ValuesAndGradients<'py>> {
         let pts = points_arg(&points_local, "points_local")?;
         let pre = self.inner.preshape(preshape)?;
         let (d, g): (Vec<f64>, Vec<Vec3>) =
@@ -287,62 +291,33 @@ fn grasps_to_dict<'py>(py: Python<'py>, grasps: &[Grasp]) -> PyResult<Bound<'py,
     let d = PyDict::new(py);
     let poses: Vec<State> = grasps.iter().map(|g| g.pose).collect();
     d.set_item("poses", states_to_array(&poses).into_pyarray(py))?;
-    d.set_item(
-        "preshape",
-        grasps
-            .iter()
-            .map(|g| g.preshape as i64)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
-    d.set_item(
-        "width",
-        grasps
-            .iter()
-            .map(|g| g.width)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
+    let float = |f: fn(&Grasp) -> f64| grasps.iter().map(f).collect::<Vec<_>>();
+    let int = |f: fn(&Grasp) -> i64| grasps.iter().map(f).collect::<Vec<_>>();
+    d.set_item("preshape", int(|g| g.preshape as i64).into_pyarray(py))?;
+    d.set_item("width", float(|g| g.width).into_pyarray(py))?;
     d.set_item(
         "matching_error",
-        grasps
-            .iter()
-            .map(|g| g.matching_error)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
+        float(|g| g.matching_error).into_pyarray(py),
     )?;
     d.set_item(
         "object_clearance",
-        grasps
-            .iter()
-            .map(|g| g.object_clearance)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
+        float(|g| g.object_clearance).into_pyarray(py),
     )?;
     d.set_item(
         "table_clearance",
-        grasps
-            .iter()
-            .map(|g| g.table_clearance)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
+        float(|g| g.table_clearance).into_pyarray(py),
     )?;
     d.set_item(
-        "collision_free",
-        grasps
-            .iter()
-            .map(|g| g.collision_free)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
+        "occluded_depth",
+        float(|g| g.occluded_depth).into_pyarray(py),
     )?;
     d.set_item(
-        "group",
-        grasps
-            .iter()
-            .map(|g| g.group as i64)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
+        "points_in_grasp",
+        int(|g| g.points_in_grasp as i64).into_pyarray(py),
     )?;
+    d.set_item("group", int(|g| g.group as i64).into_pyarray(py))?;
+    let free: Vec<bool> = grasps.iter().map(|g| g.collision_free).collect();
+    d.set_item("collision_free", free.into_pyarray(py))?;
     Ok(d)
 }
 
@@ -360,7 +335,8 @@ struct PySteinIcp {
 #[pymethods]
 impl PySteinIcp {
     #[new]
-    #[pyo3(signature = (cloud, gripper, preshapes, table_z=None, centroid=None, params=None, threads=None))]
+    #[pyo3(signature = (cloud, gripper, preshapes, table_z=None, centroid=None, params=None, threads=None, viewpoint=None, occlusion_tolerance=0.005))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         cloud: PyReadonlyArray2<'_, f64>,
@@ -370,6 +346,8 @@ impl PySteinIcp {
         centroid: Option<[f64; 3]>,
         params: Option<&Bound<'_, PyDict>>,
         threads: Option<usize>,
+        viewpoint: Option<[f64; 3]>,
+        occlusion_tolerance: f64,
     ) -> PyResult<Self> {
         let pts = points_arg(&cloud, "cloud")?;
         let p = plan_params(params)?;
@@ -377,7 +355,11 @@ impl PySteinIcp {
         let pool = thread_pool(threads)?;
         let run = run_detached(py, pool.as_deref(), move || {
             let c = Arc::new(ObjectCloud::new(&pts)?.with_band_grid(p.matching.cutoff));
-            SteinIcp::new(c, g, preshapes, table_z, centroid_arg(centroid), p)
+            let run = SteinIcp::new(c, g, preshapes, table_z, centroid_arg(centroid), p)?;
+            match viewpoint {
+                Some(v) => run.with_viewpoint(Vec3::from(v), occlusion_tolerance),
+                None => Ok(run),
+            }
         })?;
         Ok(Self {
             inner: Arc::new(Mutex::new(run)),
@@ -512,7 +494,7 @@ fn matching_cost<'py>(
     poses: PyReadonlyArray2<'py, f64>,
     cutoff: f64,
     length_scale: f64,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<ValuesAndGradients<'py>> {
     let pts = points_arg(&cloud, "cloud")?;
     let states = states_arg(&poses, "poses")?;
     let g = gripper.inner.clone();

@@ -146,9 +146,11 @@ def test_indexing_and_sorting():
     np.testing.assert_array_equal(best.scores, gs.scores[order])
     np.testing.assert_array_equal(best.poses, gs.poses[order])
     np.testing.assert_array_equal(best.energies, gs.energies[order])
+    # top(k) keeps the set's own (best-first) order; it does not re-sort.
     top = gs.top(2)
-    assert len(top) == 2 and list(top.scores) == [3.0, 3.0]
-    np.testing.assert_array_equal(top.widths, gs.widths[[1, 4]])
+    assert len(top) == 2 and list(top.scores) == [0.1, 3.0]
+    np.testing.assert_array_equal(top.widths, gs.widths[[0, 1]])
+    assert list(best.top(2).scores) == [3.0, 3.0]
     assert len(gs.top(100)) == 6 and len(gs.top(0)) == 0
 
     one = gs[-1]

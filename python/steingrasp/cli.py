@@ -20,6 +20,19 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from .planning import prepare_cloud
 
     cloud = prepare_cloud(args.cloud, max_points=args.max_points, seed=args.seed)
+    viewpoint, table_z = args.viewpoint, args.table_z
+    view_file = Path(args.cloud).with_name("view.json")
+    if viewpoint is None and not args.no_occlusion and view_file.is_file():
+        # A cloud written by `steingrasp views` sits beside its scene description.
+        from .views import View
+
+        view = View.load(view_file.parent)
+        viewpoint = view.camera_pose[:3, 3].tolist()
+        table_z = view.table_z if table_z is None else table_z
+        if not args.quiet:
+            print(f"using the camera position and table of {view_file}")
+    if args.no_occlusion:
+        viewpoint = None
     grasps = plan(
         cloud,
         method=args.method,
@@ -27,8 +40,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         particles=args.particles,
         iterations=args.iterations,
         seed=args.seed,
-        table_z=args.table_z,
+        table_z=table_z,
         max_points=args.max_points,
+        viewpoint=viewpoint,
         threads=args.threads,
         progress=not args.quiet,
     )
@@ -102,6 +116,11 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--top", type=int, default=10, help="grasps to write (0: all)")
     pl.add_argument("--table-z", type=float, default=None,
                     help="table height in the cloud's frame (default: its lowest point)")
+    pl.add_argument("--viewpoint", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                    help="camera position in the cloud's frame: the unseen space behind the "
+                    "surface becomes an obstacle (default: from a view.json beside the cloud)")
+    pl.add_argument("--no-occlusion", action="store_true",
+                    help="ignore the viewpoint: only the observed points are obstacles")
     pl.add_argument("--max-points", type=int, default=4096,
                     help="voxel-downsample larger clouds to at most this many points")
     pl.add_argument("--threads", type=int, default=None, help="worker threads (default: all)")

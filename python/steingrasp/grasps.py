@@ -291,10 +291,10 @@ class GraspSet:
         return self._select(np.argsort(-self.scores, kind="stable"))
 
     def top(self, k: int) -> GraspSet:
-        """Return the ``k`` best-scoring grasps, best first (all of them if fewer than k)."""
+        """Return the first ``k`` grasps (the set is best first), all of them if fewer than k."""
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
             raise ValueError(f"k must be a non-negative int, got {k!r}")
-        return self.sorted_by_score()[: int(k)]
+        return self[: int(k)]
 
     # -- serialisation ------------------------------------------------------------------------
 

@@ -57,25 +57,27 @@ def prepare_cloud(cloud, max_points: int = DEFAULT_MAX_POINTS, seed: int = 0) ->
     return np.ascontiguousarray(pts, dtype=np.float64)
 
 
-def _plan_as_icp(cloud, gripper, table_z, centroid, params, threads, progress) -> tuple[dict, dict]:
+def _plan_as_icp(
+    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance
+) -> tuple[dict, dict]:
     """AS-ICP over all preshapes; returns the core's arrays and timings."""
     t0 = time.perf_counter()
     run = _core.SteinIcp(
-        cloud, gripper, list(range(len(gripper.widths))), table_z, centroid, params, threads
+        cloud, gripper, list(range(len(gripper.widths))), table_z, centroid, params, threads,
+        viewpoint, occlusion_tolerance,
     )
     iterations = int(params.get("iterations", DEFAULT_ITERATIONS))
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=iterations, desc="AS-ICP", unit="it", leave=False)
+        bar = tqdm(total=iterations, desc="AS-ICP", unit="it", leave=False, delay=1.0)
     chunk = 10
     while run.iteration < iterations:
         for _ in range(min(chunk, iterations - run.iteration)):
             run.step()
         if bar is not None:
-            bar.n = run.iteration
-            bar.refresh()
+            bar.update(run.iteration - bar.n)
     if bar is not None:
         bar.close()
     t1 = time.perf_counter()
@@ -101,6 +103,8 @@ def plan(
     max_points: int = DEFAULT_MAX_POINTS,
     threads: int | None = None,
     progress: bool = False,
+    viewpoint=None,
+    occlusion_tolerance: float = 0.005,
     **params,
 ) -> GraspSet:
     """Plans grasps on a partial point cloud.
@@ -125,13 +129,20 @@ def plan(
     table_z : float, optional
         Height of the table plane; the lowest point of the cloud by default.
     centroid : (3,) float, optional
-        The object's centre for the TCP pull; the cloud's centroid by default.
+        The object's centre for the TCP pull; by default :func:`estimate_center` when a
+        viewpoint is given, else the cloud's centroid.
     max_points : int
         Larger clouds are voxel-downsampled first.
     threads : int, optional
         Worker threads of the core (all cores by default).
     progress : bool
         Show a progress bar.
+    viewpoint : (3,) float, optional
+        The camera position in the cloud's frame. When given, the space behind the observed
+        surface (which may be solid) is an obstacle too, so no finger is planned inside the
+        unseen part of the object. Strongly recommended for single-view clouds.
+    occlusion_tolerance : float
+        Depth behind the observed surface that a gripper point may reach, metres.
     **params
         Further planner parameters (see ``steingrasp._core.SteinIcp``), e.g. ``cutoff``,
         ``batch``, ``learning_rate``, ``bandwidth_t``, ``collision_margin``.
@@ -149,12 +160,19 @@ def plan(
     if not np.isfinite(table):
         raise ValueError(f"table_z must be finite, got {table_z}")
     if centroid is not None:
-        centroid = [float(c) for c in np.asarray(centroid, dtype=float).reshape(3)]
+        centroid = _point3(centroid, "centroid")
+    if viewpoint is not None:
+        viewpoint = _point3(viewpoint, "viewpoint")
+        if centroid is None:
+            centroid = estimate_center(pts, viewpoint).tolist()
     model = load_gripper(gripper)
     t1 = time.perf_counter()
     core_params = {"particles": int(particles), "iterations": int(iterations), "seed": int(seed)}
     core_params.update(params)
-    result, timing = METHODS[method](pts, model, table, centroid, core_params, threads, progress)
+    result, timing = METHODS[method](
+        pts, model, table, centroid, core_params, threads, progress, viewpoint,
+        float(occlusion_tolerance),
+    )
     grasps = _to_grasp_set(result, model, method, seed, core_params)
     grasps.timing_s = {"prepare_s": t1 - t0, **timing, "total_s": time.perf_counter() - t0}
     grasps.meta = {
@@ -162,23 +180,76 @@ def plan(
         "table_z": table,
         "particles_per_preshape": int(particles),
         "iterations": int(iterations),
+        "viewpoint": viewpoint,
+        "centroid": centroid,
     }
     return grasps if top is None else grasps.top(int(top))
 
 
+def estimate_center(points: np.ndarray, viewpoint) -> np.ndarray:
+    """The object's centre estimated from one view: the centroid moved away from the camera.
+
+    A single view shows the front of the object, so the centroid of its points lies in front
+    of the true centre. For a round cross-section of half-width ``r`` (seen across the view),
+    the centroid of the visible half lies ``2r/π ≈ 0.64 r`` in front of the centre; we move it
+    back horizontally by ``0.5 r`` (a little less, for flat faces).
+
+    Parameters
+    ----------
+    points : (n, 3) float
+        The object cloud, world frame (+z up).
+    viewpoint : (3,) float
+        The camera position, world frame.
+
+    Returns
+    -------
+    (3,) float
+    """
+    centroid = points.mean(axis=0)
+    view = centroid - np.asarray(viewpoint, dtype=float)
+    view[2] = 0.0
+    norm = np.linalg.norm(view)
+    if norm < 1e-9:  # looking straight down: the centroid is the best guess
+        return centroid
+    view /= norm
+    across = np.array([-view[1], view[0], 0.0])
+    spread = points @ across
+    half_width = 0.5 * (spread.max() - spread.min())
+    return centroid + 0.5 * half_width * view
+
+
+def _point3(value, name: str) -> list[float]:
+    """A finite 3-vector as a list of floats, or a ValueError naming the argument."""
+    try:
+        v = np.asarray(value, dtype=float).reshape(3)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}") from e
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be finite, got {v.tolist()}")
+    return [float(c) for c in v]
+
+
 def _to_grasp_set(result: dict, gripper, method: str, seed: int, params: dict) -> GraspSet:
-    """Arrays from the core to a GraspSet; score = 1 − error / (cut-off / L)², in [0, 1]."""
+    """Arrays from the core to a GraspSet.
+
+    score = 1 − error / (cut-off / L)² in [0, 1] for grasps that are collision-free and hold
+    cloud points between their pads, and 0 for the others, so that scores never contradict the
+    ranking (those grasps first).
+    """
     cutoff = float(params.get("cutoff", DEFAULT_CUTOFF))
     length = float(params.get("length_scale", DEFAULT_LENGTH_SCALE))
     worst = (cutoff / length) ** 2
     err = np.asarray(result["matching_error"], dtype=float)
+    free = np.asarray(result["collision_free"], dtype=bool)
+    min_points = int(params.get("min_points_in_grasp", 10))
+    holds = free & (np.asarray(result["points_in_grasp"]) >= min_points)
     states = np.asarray(result["poses"], dtype=float)
     return GraspSet(
         poses=pose_from_tq(states[:, :3], states[:, 3:]),
         widths=np.asarray(result["width"], dtype=float),
-        scores=np.clip(1.0 - err / worst, 0.0, 1.0),
+        scores=np.where(holds, np.clip(1.0 - err / worst, 0.0, 1.0), 0.0),
         matching_errors=err,
-        collision_free=np.asarray(result["collision_free"], dtype=bool),
+        collision_free=free,
         energies=None,
         gripper=gripper.name,
         method=method,

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The test command of the README: builds everything, then runs the Rust and Python test suites.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+. .venv/bin/activate
+cargo test --release --quiet
+python -m pytest -q
