@@ -18,6 +18,8 @@ use std::path::Path;
 
 const FORMAT: &str = "steingrasp.gripper/1";
 const CACHE_MAGIC: &[u8; 8] = b"SGSDF001";
+/// Most lattice points of one preshape's grid (4 bytes each).
+const MAX_SDF_CELLS: usize = 8_000_000;
 
 #[derive(Deserialize)]
 struct PartFile {
@@ -225,12 +227,12 @@ impl Gripper {
             preshapes,
             sdf_from_cache: false,
         };
-        g.set_grid_bounds(file.sdf.resolution, file.sdf.padding);
+        g.set_grid_bounds(file.sdf.resolution, file.sdf.padding, path)?;
         Ok(g)
     }
 
     /// Records, in each preshape's (empty) grid, the lattice that [`Self::build_grids`] fills.
-    fn set_grid_bounds(&mut self, resolution: f64, padding: f64) {
+    fn set_grid_bounds(&mut self, resolution: f64, padding: f64, path: &Path) -> Result<()> {
         for p in &mut self.preshapes {
             let mut lo = Vec3::repeat(f64::INFINITY);
             let mut hi = Vec3::repeat(f64::NEG_INFINITY);
@@ -240,6 +242,12 @@ impl Gripper {
             }
             lo -= Vec3::repeat(padding);
             hi += Vec3::repeat(padding);
+            let cells = (0..3)
+                .map(|k| ((hi[k] - lo[k]) / resolution).ceil() + 1.0)
+                .product::<f64>();
+            if !(cells <= MAX_SDF_CELLS as f64) {
+                return Err(format_error(path, format!("sdf: a grid of {cells:.0} cells exceeds {MAX_SDF_CELLS}; raise sdf.resolution")));
+            }
             let dims =
                 [0, 1, 2].map(|k| (((hi[k] - lo[k]) / resolution).ceil() as usize + 1).max(2));
             p.sdf = SdfGrid {
@@ -249,6 +257,7 @@ impl Gripper {
                 values: Vec::new(),
             };
         }
+        Ok(())
     }
 
     /// Builds every preshape's grid from its parts (rayon inside each grid).

@@ -113,6 +113,34 @@ impl PlanParams {
                 )));
             }
         }
+        if !(self.max_approach_z > -0.9 && self.max_approach_z <= 1.0) {
+            // Below −0.9 almost no orientation qualifies and the initial draw would not end.
+            return Err(CoreError::invalid(format!(
+                "max_approach_z must be in (-0.9, 1], got {}",
+                self.max_approach_z
+            )));
+        }
+        if !(self.init_spread.is_finite() && self.init_spread >= 0.0) {
+            return Err(CoreError::invalid(format!(
+                "init_spread must be a non-negative length, got {}",
+                self.init_spread
+            )));
+        }
+        for (name, v) in [
+            ("match_weight", self.match_weight),
+            ("centroid_weight", self.centroid_weight),
+            ("collision_weight", self.collision_weight),
+            ("collision_margin", self.collision_margin),
+            ("object_clearance", self.object_clearance),
+            ("table_clearance", self.table_clearance),
+            ("power", self.power),
+        ] {
+            if !v.is_finite() {
+                return Err(CoreError::invalid(format!(
+                    "{name} must be finite, got {v}"
+                )));
+            }
+        }
         if self.particles > 100_000 || self.iterations > 100_000 {
             return Err(CoreError::invalid(
                 "particles and iterations must each be at most 100000",
@@ -408,9 +436,15 @@ impl SteinIcp {
 
     /// Scores every particle at every preshape and ranks them (collision-free first, then by the
     /// matching error, then by particle index).
-    pub fn finish(&self, preshapes: Option<&[usize]>) -> Vec<Grasp> {
+    pub fn finish(&self, preshapes: Option<&[usize]>) -> Result<Vec<Grasp>> {
         let all: Vec<usize> = (0..self.gripper.preshapes.len()).collect();
         let candidates = preshapes.unwrap_or(&all);
+        if candidates.is_empty() {
+            return Err(CoreError::invalid("preshapes must not be empty"));
+        }
+        for &k in candidates {
+            self.gripper.preshape(k)?;
+        }
         let p = &self.params;
         let mut grasps: Vec<Grasp> = self
             .states
@@ -490,7 +524,7 @@ impl SteinIcp {
                 .partial_cmp(&order(b))
                 .unwrap_or(std::cmp::Ordering::Equal)
         });
-        grasps
+        Ok(grasps)
     }
 }
 
@@ -532,5 +566,5 @@ pub fn plan_as_icp(
     let preshapes: Vec<usize> = (0..gripper.preshapes.len()).collect();
     let mut run = SteinIcp::new(cloud, gripper, preshapes, table_z, centroid, params)?;
     run.run()?;
-    Ok(run.finish(None))
+    run.finish(None)
 }

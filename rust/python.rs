@@ -39,12 +39,14 @@ impl From<CoreError> for PyErr {
 }
 
 /// A dedicated rayon pool of `threads` threads, or `None` for rayon's global pool.
-fn thread_pool(threads: Option<usize>) -> PyResult<Option<Arc<rayon::ThreadPool>>> {
+fn thread_pool(threads: Option<i64>) -> PyResult<Option<Arc<rayon::ThreadPool>>> {
     match threads {
         None => Ok(None),
-        Some(0) => Err(PyValueError::new_err("threads must be at least 1")),
+        Some(n) if !(1..=1024).contains(&n) => Err(PyValueError::new_err(format!(
+            "threads must be in 1..=1024, got {n}"
+        ))),
         Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
+            .num_threads(n as usize)
             .build()
             .map(|p| Some(Arc::new(p)))
             .map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} threads: {e}"))),
@@ -69,8 +71,55 @@ fn run_detached<T: Send>(
     }
 }
 
+/// Converts any array-like to a C-contiguous 2-D float64 array, or a ValueError naming it.
+fn array2<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<PyReadonlyArray2<'py, f64>> {
+    let py = obj.py();
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", "float64")?;
+    let arr = py
+        .import("numpy")?
+        .call_method("ascontiguousarray", (obj,), Some(&kwargs))
+        .map_err(|e| PyValueError::new_err(format!("{name} must be a numeric array: {e}")))?;
+    let ndim: usize = arr.getattr("ndim")?.extract()?;
+    if ndim != 2 {
+        let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+        return Err(PyValueError::new_err(format!(
+            "{name} must be a 2-D array, got shape {shape:?}"
+        )));
+    }
+    arr.extract::<PyReadonlyArray2<'py, f64>>()
+        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))
+}
+
+/// A preshape index from Python (negative or out of range is a ValueError).
+fn preshape_arg(g: &Gripper, index: i64) -> PyResult<usize> {
+    if index < 0 || index as usize >= g.preshapes.len() {
+        return Err(PyValueError::new_err(format!(
+            "preshape index {index} out of range 0..{}",
+            g.preshapes.len()
+        )));
+    }
+    Ok(index as usize)
+}
+
+/// Checks that a float argument is finite (and positive when asked).
+fn finite_arg(v: f64, name: &str, positive: bool) -> PyResult<f64> {
+    if !v.is_finite() || (positive && v <= 0.0) {
+        let what = if positive {
+            "a positive finite number"
+        } else {
+            "finite"
+        };
+        return Err(PyValueError::new_err(format!(
+            "{name} must be {what}, got {v}"
+        )));
+    }
+    Ok(v)
+}
+
 /// Reads an `(n, 3)` float64 array into points, checking the shape and finiteness.
-fn points_arg(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<[f64; 3]>> {
+fn points_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
+    let a = array2(obj, name)?;
     let v = a.as_array();
     if v.ncols() != 3 {
         return Err(PyValueError::new_err(format!(
@@ -84,7 +133,8 @@ fn points_arg(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<[f64; 3
 }
 
 /// Reads an `(m, 7)` array of poses `(t, q)`; quaternions must be non-zero and are normalised.
-fn states_arg(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<State>> {
+fn states_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<State>> {
+    let a = array2(obj, name)?;
     let v = a.as_array();
     if v.ncols() != 7 {
         return Err(PyValueError::new_err(format!(
@@ -231,29 +281,41 @@ impl PyGripper {
     fn inner_surface<'py>(
         &self,
         py: Python<'py>,
-        preshape: usize,
+        preshape: i64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        Ok(vecs_to_array(&self.inner.preshape(preshape)?.inner_surface).into_pyarray(py))
+        Ok(vecs_to_array(
+            &self
+                .inner
+                .preshape(preshape_arg(&self.inner, preshape)?)?
+                .inner_surface,
+        )
+        .into_pyarray(py))
     }
 
     /// Vertices of the solid parts' convex hulls at preshape `preshape`, `(n, 3)`, hand frame.
     fn hull_vertices<'py>(
         &self,
         py: Python<'py>,
-        preshape: usize,
+        preshape: i64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        Ok(vecs_to_array(&self.inner.preshape(preshape)?.hull_vertices).into_pyarray(py))
+        Ok(vecs_to_array(
+            &self
+                .inner
+                .preshape(preshape_arg(&self.inner, preshape)?)?
+                .hull_vertices,
+        )
+        .into_pyarray(py))
     }
 
     /// Signed distance (negative inside) and its gradient at hand-frame points, from the grid.
     fn signed_distance<'py>(
         &self,
         py: Python<'py>,
-        points_local: PyReadonlyArray2<'py, f64>,
-        preshape: usize,
+        points_local: Bound<'py, PyAny>,
+        preshape: i64,
     ) -> PyResult<ValuesAndGradients<'py>> {
         let pts = points_arg(&points_local, "points_local")?;
-        let pre = self.inner.preshape(preshape)?;
+        let pre = self.inner.preshape(preshape_arg(&self.inner, preshape)?)?;
         let (d, g): (Vec<f64>, Vec<Vec3>) =
             pts.iter().map(|p| pre.sdf.query(&Vec3::from(*p))).unzip();
         Ok((
@@ -266,11 +328,11 @@ impl PyGripper {
     fn exact_signed_distance<'py>(
         &self,
         py: Python<'py>,
-        points_local: PyReadonlyArray2<'py, f64>,
-        preshape: usize,
+        points_local: Bound<'py, PyAny>,
+        preshape: i64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let pts = points_arg(&points_local, "points_local")?;
-        let pre = self.inner.preshape(preshape)?;
+        let pre = self.inner.preshape(preshape_arg(&self.inner, preshape)?)?;
         let d: Vec<f64> = pts
             .iter()
             .map(|p| crate::sdf::signed_distance_to_parts(&pre.parts, &Vec3::from(*p)))
@@ -339,13 +401,13 @@ impl PySteinIcp {
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        cloud: PyReadonlyArray2<'_, f64>,
+        cloud: Bound<'_, PyAny>,
         gripper: &PyGripper,
         preshapes: Vec<usize>,
         table_z: Option<f64>,
         centroid: Option<[f64; 3]>,
         params: Option<&Bound<'_, PyDict>>,
-        threads: Option<usize>,
+        threads: Option<i64>,
         viewpoint: Option<[f64; 3]>,
         occlusion_tolerance: f64,
     ) -> PyResult<Self> {
@@ -369,10 +431,11 @@ impl PySteinIcp {
 
     /// One SVGD iteration; `extra_score` `(J, 7)` is added to ∇log p of each particle.
     #[pyo3(signature = (extra_score=None))]
-    fn step(&self, py: Python<'_>, extra_score: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<()> {
+    fn step(&self, py: Python<'_>, extra_score: Option<Bound<'_, PyAny>>) -> PyResult<()> {
         let extra: Option<Vec<State>> = match extra_score {
             None => None,
             Some(a) => {
+                let a = array2(&a, "extra_score")?;
                 let v = a.as_array();
                 if v.ncols() != 7 {
                     return Err(PyValueError::new_err(format!(
@@ -442,19 +505,26 @@ impl PySteinIcp {
     fn finish<'py>(
         &self,
         py: Python<'py>,
-        preshapes: Option<Vec<usize>>,
+        preshapes: Option<Vec<i64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let inner = self.inner.clone();
         let grasps = run_detached(py, self.pool.as_deref(), move || {
             let s = inner
                 .lock()
                 .map_err(|_| CoreError::invalid("planner state is poisoned"))?;
-            if let Some(p) = &preshapes {
-                if p.is_empty() {
-                    return Err(CoreError::invalid("preshapes must not be empty"));
-                }
-            }
-            Ok(s.finish(preshapes.as_deref()))
+            let preshapes: Option<Vec<usize>> = match preshapes {
+                None => None,
+                Some(v) => Some(
+                    v.into_iter()
+                        .map(|i| {
+                            usize::try_from(i).map_err(|_| {
+                                CoreError::invalid(format!("preshape index {i} is negative"))
+                            })
+                        })
+                        .collect::<crate::Result<_>>()?,
+                ),
+            };
+            s.finish(preshapes.as_deref())
         })?;
         grasps_to_dict(py, &grasps)
     }
@@ -465,12 +535,12 @@ impl PySteinIcp {
 #[pyo3(signature = (cloud, gripper, table_z=None, centroid=None, params=None, threads=None))]
 fn plan_as_icp<'py>(
     py: Python<'py>,
-    cloud: PyReadonlyArray2<'py, f64>,
+    cloud: Bound<'py, PyAny>,
     gripper: &PyGripper,
     table_z: Option<f64>,
     centroid: Option<[f64; 3]>,
     params: Option<&Bound<'py, PyDict>>,
-    threads: Option<usize>,
+    threads: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let pts = points_arg(&cloud, "cloud")?;
     let p = plan_params(params)?;
@@ -488,24 +558,25 @@ fn plan_as_icp<'py>(
 #[pyo3(signature = (cloud, gripper, preshape, poses, cutoff=0.02, length_scale=0.01))]
 fn matching_cost<'py>(
     py: Python<'py>,
-    cloud: PyReadonlyArray2<'py, f64>,
+    cloud: Bound<'py, PyAny>,
     gripper: &PyGripper,
-    preshape: usize,
-    poses: PyReadonlyArray2<'py, f64>,
+    preshape: i64,
+    poses: Bound<'py, PyAny>,
     cutoff: f64,
     length_scale: f64,
 ) -> PyResult<ValuesAndGradients<'py>> {
     let pts = points_arg(&cloud, "cloud")?;
     let states = states_arg(&poses, "poses")?;
     let g = gripper.inner.clone();
+    let preshape = preshape_arg(&g, preshape)?;
     let params = MatchParams {
-        cutoff,
-        length_scale,
+        cutoff: finite_arg(cutoff, "cutoff", true)?,
+        length_scale: finite_arg(length_scale, "length_scale", true)?,
     };
     let res = run_detached(py, None, move || {
         use rayon::prelude::*;
         let c = ObjectCloud::new(&pts)?;
-        let pre = g.preshape(preshape)?;
+        let pre = &g.preshapes[preshape];
         Ok(states
             .par_iter()
             .map(|s| matching_error(&c, &pre.inner_surface, s, &params))
@@ -526,10 +597,10 @@ fn matching_cost<'py>(
 #[allow(clippy::type_complexity)]
 fn collision<'py>(
     py: Python<'py>,
-    cloud: PyReadonlyArray2<'py, f64>,
+    cloud: Bound<'py, PyAny>,
     gripper: &PyGripper,
-    preshape: usize,
-    poses: PyReadonlyArray2<'py, f64>,
+    preshape: i64,
+    poses: Bound<'py, PyAny>,
     table_z: Option<f64>,
     margin: f64,
 ) -> PyResult<(
@@ -541,10 +612,15 @@ fn collision<'py>(
     let pts = points_arg(&cloud, "cloud")?;
     let states = states_arg(&poses, "poses")?;
     let g = gripper.inner.clone();
+    let preshape = preshape_arg(&g, preshape)?;
+    finite_arg(margin, "margin", false)?;
+    if let Some(z) = table_z {
+        finite_arg(z, "table_z", false)?;
+    }
     let res = run_detached(py, None, move || {
         use rayon::prelude::*;
         let c = ObjectCloud::new(&pts)?;
-        let pre = g.preshape(preshape)?;
+        let pre = &g.preshapes[preshape];
         Ok(states
             .par_iter()
             .map(|s| {
@@ -571,13 +647,14 @@ fn collision<'py>(
 #[pyo3(signature = (particles, scores, bandwidth_t=0.02, h_q=None, gamma=1.0))]
 fn svgd_direction<'py>(
     py: Python<'py>,
-    particles: PyReadonlyArray2<'py, f64>,
-    scores: PyReadonlyArray2<'py, f64>,
+    particles: Bound<'py, PyAny>,
+    scores: Bound<'py, PyAny>,
     bandwidth_t: f64,
     h_q: Option<f64>,
     gamma: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let p = states_arg(&particles, "particles")?;
+    let scores = array2(&scores, "scores")?;
     let s = scores.as_array();
     if s.shape() != [p.len(), 7] {
         return Err(PyValueError::new_err(format!(
@@ -593,6 +670,13 @@ fn svgd_direction<'py>(
         .collect();
     if !(bandwidth_t > 0.0) {
         return Err(PyValueError::new_err("bandwidth_t must be positive"));
+    }
+    if let Some(h) = h_q {
+        finite_arg(h, "h_q", true)?;
+    }
+    finite_arg(gamma, "gamma", false)?;
+    if sc.iter().any(|r| !r.iter().all(|v| v.is_finite())) {
+        return Err(PyValueError::new_err("scores must be finite"));
     }
     let phi = run_detached(py, None, move || {
         let kernel = Kernel {
@@ -617,18 +701,19 @@ fn annealing_py(k: usize, iterations: usize, cycles: usize, power: f64) -> f64 {
 #[allow(clippy::too_many_arguments)]
 fn render_depth<'py>(
     py: Python<'py>,
-    vertices: PyReadonlyArray2<'py, f64>,
-    faces: PyReadonlyArray2<'py, i64>,
-    cam_to_world: PyReadonlyArray2<'py, f64>,
+    vertices: Bound<'py, PyAny>,
+    faces: Bound<'py, PyAny>,
+    cam_to_world: Bound<'py, PyAny>,
     width: usize,
     height: usize,
     fov_y_deg: f64,
     noise_std: f64,
     seed: u64,
     max_depth: f64,
-    threads: Option<usize>,
+    threads: Option<i64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let v = points_arg(&vertices, "vertices")?;
+    let faces = array2(&faces, "faces")?;
     let fa = faces.as_array();
     if fa.ncols() != 3 {
         return Err(PyValueError::new_err(format!(
@@ -638,11 +723,17 @@ fn render_depth<'py>(
     }
     let mut f = Vec::with_capacity(fa.nrows());
     for r in fa.rows() {
-        if r.iter().any(|&i| i < 0 || i > u32::MAX as i64) {
-            return Err(PyValueError::new_err("faces: indices must be non-negative"));
+        // Faces arrive as float64 through array2; they must be whole, non-negative indices.
+        if r.iter()
+            .any(|&i| !(i >= 0.0 && i <= u32::MAX as f64 && i.fract() == 0.0))
+        {
+            return Err(PyValueError::new_err(
+                "faces: indices must be non-negative integers",
+            ));
         }
         f.push([r[0] as u32, r[1] as u32, r[2] as u32]);
     }
+    let cam_to_world = array2(&cam_to_world, "cam_to_world")?;
     let m = cam_to_world.as_array();
     if m.shape() != [4, 4] {
         return Err(PyValueError::new_err(format!(
@@ -670,7 +761,7 @@ fn render_depth<'py>(
 #[pyfunction(name = "voxel_downsample")]
 fn voxel_downsample_py<'py>(
     py: Python<'py>,
-    points: PyReadonlyArray2<'py, f64>,
+    points: Bound<'py, PyAny>,
     voxel: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let pts = points_arg(&points, "points")?;

@@ -17,7 +17,9 @@ _F64 = npt.NDArray[np.float64]
 class Gripper:
     """A parallel-jaw gripper from its ``gripper.json``; SDF grids cached at ``cache_path``."""
 
-    def __init__(self, path: str | PathLike[str], cache_path: str | PathLike[str] | None = None) -> None: ...
+    def __init__(
+        self, path: str | PathLike[str], cache_path: str | PathLike[str] | None = None
+    ) -> None: ...
     @property
     def name(self) -> str: ...
     @property
@@ -79,21 +81,39 @@ def plan_as_icp(
     threads: int | None = None,
 ) -> dict[str, np.ndarray]: ...
 def matching_cost(
-    cloud: _F64, gripper: Gripper, preshape: int, poses: _F64, cutoff: float = 0.02,
+    cloud: _F64,
+    gripper: Gripper,
+    preshape: int,
+    poses: _F64,
+    cutoff: float = 0.02,
     length_scale: float = 0.01,
 ) -> tuple[_F64, _F64]: ...
 def collision(
-    cloud: _F64, gripper: Gripper, preshape: int, poses: _F64, table_z: float | None = None,
+    cloud: _F64,
+    gripper: Gripper,
+    preshape: int,
+    poses: _F64,
+    table_z: float | None = None,
     margin: float = 0.004,
 ) -> tuple[_F64, _F64, _F64, _F64]: ...
 def svgd_direction(
-    particles: _F64, scores: _F64, bandwidth_t: float = 0.02, h_q: float | None = None,
+    particles: _F64,
+    scores: _F64,
+    bandwidth_t: float = 0.02,
+    h_q: float | None = None,
     gamma: float = 1.0,
 ) -> _F64: ...
 def annealing(k: int, iterations: int, cycles: int = 10, power: float = 10.0) -> float: ...
 def render_depth(
-    vertices: _F64, faces: npt.NDArray[np.int64], cam_to_world: _F64, width: int = 320,
-    height: int = 240, fov_y_deg: float = 58.0, noise_std: float = 0.0, seed: int = 0,
-    max_depth: float = 5.0, threads: int | None = None,
+    vertices: _F64,
+    faces: npt.NDArray[np.int64],
+    cam_to_world: _F64,
+    width: int = 320,
+    height: int = 240,
+    fov_y_deg: float = 58.0,
+    noise_std: float = 0.0,
+    seed: int = 0,
+    max_depth: float = 5.0,
+    threads: int | None = None,
 ) -> _F64: ...
 def voxel_downsample(points: _F64, voxel: float) -> _F64: ...

@@ -40,7 +40,9 @@ def example_mesh(name: str) -> Path:
     """Path of a bundled example mesh, e.g. ``example_mesh("006_mustard_bottle")``."""
     path = asset_dir() / "objects" / name / "mesh.stl"
     if not path.is_file():
-        raise ValueError(f"unknown example object {name!r}; bundled: {', '.join(example_objects())}")
+        raise ValueError(
+            f"unknown example object {name!r}; bundled: {', '.join(example_objects())}"
+        )
     return path
 
 

@@ -68,8 +68,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from .viz import render_grasps
 
         table = grasps.meta["table_z"]
-        path = render_grasps(cloud, kept, load_description(args.gripper), args.render,
-                             top=min(5, len(kept)), table_z=table)
+        path = render_grasps(
+            cloud,
+            kept,
+            load_description(args.gripper),
+            args.render,
+            top=min(5, len(kept)),
+            table_z=table,
+        )
         if not args.quiet:
             print(f"wrote {path}")
     if free == 0:
@@ -82,15 +88,17 @@ def _cmd_views(args: argparse.Namespace) -> int:
     from .views import Camera, render_views
     from .viz import render_views_sheet
 
-    camera = Camera(width=args.width, height=args.height, noise_std=args.noise,
-                    distance=args.distance)
+    camera = Camera(
+        width=args.width, height=args.height, noise_std=args.noise, distance=args.distance
+    )
     views = render_views(args.mesh, table_z=args.table_z, camera=camera, seed=args.seed)
     out = Path(args.output)
     for v in views:
         v.save(out / v.name)
         print(f"{out / v.name}: {len(v.points)} points")
-    sheet = render_views_sheet([(v.points, v.name) for v in views], out / "views.png",
-                               table_z=args.table_z)
+    sheet = render_views_sheet(
+        [(v.points, v.name) for v in views], out / "views.png", table_z=args.table_z
+    )
     print(f"wrote {sheet}")
     return 0
 
@@ -114,15 +122,31 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--iterations", type=int, default=100, help="SVGD iterations")
     pl.add_argument("--seed", type=int, default=0)
     pl.add_argument("--top", type=int, default=10, help="grasps to write (0: all)")
-    pl.add_argument("--table-z", type=float, default=None,
-                    help="table height in the cloud's frame (default: its lowest point)")
-    pl.add_argument("--viewpoint", type=float, nargs=3, metavar=("X", "Y", "Z"),
-                    help="camera position in the cloud's frame: the unseen space behind the "
-                    "surface becomes an obstacle (default: from a view.json beside the cloud)")
-    pl.add_argument("--no-occlusion", action="store_true",
-                    help="ignore the viewpoint: only the observed points are obstacles")
-    pl.add_argument("--max-points", type=int, default=4096,
-                    help="voxel-downsample larger clouds to at most this many points")
+    pl.add_argument(
+        "--table-z",
+        type=float,
+        default=None,
+        help="table height in the cloud's frame (default: its lowest point)",
+    )
+    pl.add_argument(
+        "--viewpoint",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="camera position in the cloud's frame: the unseen space behind the "
+        "surface becomes an obstacle (default: from a view.json beside the cloud)",
+    )
+    pl.add_argument(
+        "--no-occlusion",
+        action="store_true",
+        help="ignore the viewpoint: only the observed points are obstacles",
+    )
+    pl.add_argument(
+        "--max-points",
+        type=int,
+        default=4096,
+        help="voxel-downsample larger clouds to at most this many points",
+    )
     pl.add_argument("--threads", type=int, default=None, help="worker threads (default: all)")
     pl.add_argument("-q", "--quiet", action="store_true")
     pl.set_defaults(func=_cmd_plan)
@@ -133,8 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("--table-z", type=float, default=0.0)
     vw.add_argument("--width", type=int, default=320, help="image width, pixels")
     vw.add_argument("--height", type=int, default=240, help="image height, pixels")
-    vw.add_argument("--distance", type=float, default=0.5,
-                    help="horizontal camera distance, metres")
+    vw.add_argument(
+        "--distance", type=float, default=0.5, help="horizontal camera distance, metres"
+    )
     vw.add_argument("--noise", type=float, default=0.0, help="depth noise std, metres")
     vw.add_argument("--seed", type=int, default=0)
     vw.set_defaults(func=_cmd_views)

@@ -44,7 +44,10 @@ def description_path(gripper: str | Path) -> Path:
 def _load(path: str) -> tuple[_core.Gripper, dict]:
     data = Path(path).read_bytes()
     description = json.loads(data)
-    cache = cache_dir() / f"sdf-{description.get('name', 'gripper')}-{hashlib.sha256(data).hexdigest()[:16]}.bin"
+    cache = (
+        cache_dir()
+        / f"sdf-{description.get('name', 'gripper')}-{hashlib.sha256(data).hexdigest()[:16]}.bin"
+    )
     return _core.Gripper(path, str(cache)), description
 
 

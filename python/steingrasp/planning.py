@@ -63,8 +63,15 @@ def _plan_as_icp(
     """AS-ICP over all preshapes; returns the core's arrays and timings."""
     t0 = time.perf_counter()
     run = _core.SteinIcp(
-        cloud, gripper, list(range(len(gripper.widths))), table_z, centroid, params, threads,
-        viewpoint, occlusion_tolerance,
+        cloud,
+        gripper,
+        list(range(len(gripper.widths))),
+        table_z,
+        centroid,
+        params,
+        threads,
+        viewpoint,
+        occlusion_tolerance,
     )
     iterations = int(params.get("iterations", DEFAULT_ITERATIONS))
     bar = None
@@ -154,6 +161,13 @@ def plan(
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; available: {', '.join(METHODS)}")
+    _check_count(particles, "particles", minimum=1)
+    _check_count(iterations, "iterations", minimum=1)
+    _check_count(seed, "seed", minimum=0)
+    if threads is not None:
+        _check_count(threads, "threads", minimum=1)
+    if top is not None:
+        _check_count(top, "top", minimum=0)
     t0 = time.perf_counter()
     pts = prepare_cloud(cloud, max_points=max_points, seed=seed)
     table = float(pts[:, 2].min()) if table_z is None else float(table_z)
@@ -170,7 +184,14 @@ def plan(
     core_params = {"particles": int(particles), "iterations": int(iterations), "seed": int(seed)}
     core_params.update(params)
     result, timing = METHODS[method](
-        pts, model, table, centroid, core_params, threads, progress, viewpoint,
+        pts,
+        model,
+        table,
+        centroid,
+        core_params,
+        threads,
+        progress,
+        viewpoint,
         float(occlusion_tolerance),
     )
     grasps = _to_grasp_set(result, model, method, seed, core_params)
@@ -216,6 +237,12 @@ def estimate_center(points: np.ndarray, viewpoint) -> np.ndarray:
     spread = points @ across
     half_width = 0.5 * (spread.max() - spread.min())
     return centroid + 0.5 * half_width * view
+
+
+def _check_count(value, name: str, minimum: int) -> None:
+    """Raises ValueError unless ``value`` is an integer ≥ ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
 
 
 def _point3(value, name: str) -> list[float]:

@@ -207,10 +207,18 @@ def render_views(
             cam = look_at(eye, center)
             s = seed + len(views)
             pts = _core.render_depth(
-                world, faces, cam, camera.width, camera.height, camera.fov_y_deg,
-                camera.noise_std, s,
+                world,
+                faces,
+                cam,
+                camera.width,
+                camera.height,
+                camera.fov_y_deg,
+                camera.noise_std,
+                s,
             )
             if len(pts) == 0:
                 raise ValueError(f"{name}: the camera sees nothing at yaw {yaw}°, height {h} m")
-            views.append(View(pts, pose, table_z, cam, float(yaw), float(h), name, digest, camera, s))
+            views.append(
+                View(pts, pose, table_z, cam, float(yaw), float(h), name, digest, camera, s)
+            )
     return views

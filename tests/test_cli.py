@@ -1,0 +1,136 @@
+"""Tests for the ``steingrasp`` command line, run as a subprocess."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from steingrasp.assets import example_cloud, example_mesh
+from steingrasp.io import load_cloud
+from steingrasp.views import View
+
+CLOUD = example_cloud("025_mug", "yaw090_h0.70")
+VIEW_NAMES = {f"yaw{y:03d}_h{h}" for y in (0, 90, 180, 270) for h in ("0.10", "0.70")}
+
+
+def cli(*args, timeout: float = 120) -> subprocess.CompletedProcess:
+    """Runs ``python -m steingrasp.cli ARGS``."""
+    return subprocess.run(
+        [sys.executable, "-m", "steingrasp.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def assert_one_line_error(out: subprocess.CompletedProcess) -> str:
+    assert out.returncode != 0
+    lines = out.stderr.splitlines()
+    assert len(lines) == 1, out.stderr
+    assert lines[0].startswith("steingrasp: ")
+    assert "Traceback" not in out.stderr
+    return lines[0]
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory):
+    """One ``plan`` run with a rendering: ``(result, folder)``."""
+    tmp = tmp_path_factory.mktemp("cli")
+    out = cli("plan", CLOUD, "-o", tmp / "g.json", "--render", tmp / "g.png", "-q")
+    return out, tmp
+
+
+def test_plan_writes_grasps_and_picture(planned):
+    out, tmp = planned
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == ""  # quiet
+    d = json.loads((tmp / "g.json").read_text())
+    assert d["format"] == "steingrasp.grasps/1"
+    assert 1 <= len(d["grasps"]) <= 10  # --top defaults to 10
+    assert d["meta"]["cloud_file"] == str(CLOUD)
+    png = tmp / "g.png"
+    assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_written_grasps_are_the_best(planned):
+    out, tmp = planned
+    assert out.returncode == 0, out.stderr
+    grasps = json.loads((tmp / "g.json").read_text())["grasps"]
+    # the planner found collision-free grasps, so the best ones written are free
+    assert all(g["collision_free"] for g in grasps)
+    scores = [g["score"] for g in grasps]
+    assert scores == sorted(scores, reverse=True)
+
+
+def test_plan_prints_a_summary(tmp_path):
+    out = cli(
+        "plan", CLOUD, "-o", tmp_path / "g.json", "--particles", 4, "--iterations", 10, "--top", 0
+    )
+    assert out.returncode in (0, 3), out.stderr
+    assert "planned 28 grasps" in out.stdout
+    assert len(json.loads((tmp_path / "g.json").read_text())["grasps"]) == 28
+
+
+def test_missing_file(tmp_path):
+    line = assert_one_line_error(cli("plan", tmp_path / "nope.ply", "-o", tmp_path / "g.json"))
+    assert "nope.ply" in line
+    assert not (tmp_path / "g.json").exists()
+
+
+def test_corrupted_ply(tmp_path):
+    bad = tmp_path / "bad.ply"
+    bad.write_bytes(np.random.default_rng(0).bytes(4096))
+    line = assert_one_line_error(cli("plan", bad, "-o", tmp_path / "g.json", "-q"))
+    assert "bad.ply" in line
+
+
+def test_truncated_ply(tmp_path):
+    data = CLOUD.read_bytes()
+    bad = tmp_path / "cut.ply"
+    bad.write_bytes(data[: len(data) // 2])
+    assert_one_line_error(cli("plan", bad, "-o", tmp_path / "g.json", "-q"))
+
+
+def test_unknown_method(tmp_path):
+    line = assert_one_line_error(cli("plan", CLOUD, "--method", "magic", "-o", tmp_path / "g.json"))
+    assert "magic" in line
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--particles", "-1"],
+        ["--iterations", "0"],
+        ["--threads", "0"],
+        ["--max-points", "0"],
+        ["--gripper", "no-such-hand"],
+    ],
+    ids=["particles", "iterations", "threads", "max-points", "gripper"],
+)
+def test_bad_options(tmp_path, args):
+    assert_one_line_error(cli("plan", CLOUD, *args, "-o", tmp_path / "g.json", "-q"))
+
+
+def test_unwritable_output(tmp_path):
+    assert_one_line_error(cli("plan", CLOUD, "-o", tmp_path / "no" / "dir" / "g.json", "-q"))
+
+
+def test_views_writes_eight_views(tmp_path):
+    mesh = example_mesh("025_mug")
+    out = cli("views", mesh, "-o", tmp_path / "v", "--width", 160, "--height", 120)
+    assert out.returncode == 0, out.stderr
+    folders = {p.name for p in (tmp_path / "v").iterdir() if p.is_dir()}
+    assert folders == VIEW_NAMES
+    assert (tmp_path / "v" / "views.png").is_file()
+    for name in VIEW_NAMES:
+        view = View.load(tmp_path / "v" / name)
+        assert view.name == name and view.camera.width == 160
+        assert len(load_cloud(tmp_path / "v" / name / "cloud.ply")) == len(view.points) > 10
+
+
+def test_views_missing_mesh(tmp_path):
+    line = assert_one_line_error(cli("views", tmp_path / "none.stl", "-o", tmp_path / "v"))
+    assert "none.stl" in line
