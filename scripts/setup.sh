@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Creates .venv (if missing), installs the Python dependencies and builds the Rust core into it.
+# Creates .venv (if missing), builds the Rust core into it and installs the Python dependencies
+# declared in pyproject.toml (with the `test` extra).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ ! -x .venv/bin/python ]; then
@@ -7,6 +8,4 @@ if [ ! -x .venv/bin/python ]; then
 fi
 . .venv/bin/activate
 python -m pip install --quiet --upgrade "pip>=23" "maturin>=1.5,<2"
-python -m pip install --quiet "numpy>=1.26,<3" "matplotlib>=3.8,<4" "tqdm>=4.66,<5" \
-  "plyfile>=1.0,<2" "trimesh>=4.4,<6" "scipy>=1.11,<2" "pytest>=8,<10" "ruff>=0.6"
-maturin develop --release --quiet
+maturin develop --release --quiet --extras test
