@@ -29,12 +29,16 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-import scipy
-import steingrasp
-from steingrasp import _core
-from steingrasp.assets import asset_dir
-from steingrasp.grippers import load_gripper
+# The reference is single-threaded numpy: keep BLAS from spawning (and spinning) threads.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+import scipy  # noqa: E402
+import steingrasp  # noqa: E402
+from steingrasp import _core  # noqa: E402
+from steingrasp.assets import asset_dir  # noqa: E402
+from steingrasp.grippers import load_gripper  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from reference_step import ReferenceStein, SdfLattice, sanity_check  # noqa: E402
@@ -151,9 +155,9 @@ def bench_steps(
 ) -> list[dict]:
     """Times one SVGD step of the Rust core and of the numpy reference for each J.
 
-    Both start from the same particles (the core's initial draw); steps are timed alternately
-    (core, reference, core, ...) after two warm-up steps each, so that a change of machine load
-    hits both alike.
+    Both start from the same particles (the core's initial draw); after two warm-up steps each,
+    steps are timed in alternating blocks of back-to-back steps (core block, reference block,
+    ...), so that a change of machine load hits both alike.
 
     Parameters
     ----------
@@ -200,14 +204,19 @@ def bench_steps(
             ref.step()
         core_s: list[float] = []
         ref_s: list[float] = []
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            core.step()
-            t1 = time.perf_counter()
-            ref.step()
-            t2 = time.perf_counter()
-            core_s.append(t1 - t0)
-            ref_s.append(t2 - t1)
+        # Blocks of back-to-back steps, alternating core and reference blocks: a planner runs
+        # its steps back to back (rayon's workers stay awake), and alternating the blocks
+        # still spreads any change of machine load over both.
+        block = max(1, reps // 4)
+        while len(core_s) < reps:
+            for _ in range(block):
+                t0 = time.perf_counter()
+                core.step()
+                core_s.append(time.perf_counter() - t0)
+            for _ in range(block):
+                t0 = time.perf_counter()
+                ref.step()
+                ref_s.append(time.perf_counter() - t0)
         row = {
             "particles": j,
             "core_s": core_s,

@@ -13,17 +13,13 @@ use crate::pose::{
     translation, State, Vec3,
 };
 
-/// Collision penalty, its gradient and the clearances behind it.
+/// Collision penalty and its gradient.
 #[derive(Clone, Copy, Debug)]
 pub struct CollisionResult {
     /// Sum of squared margin violations, m².
     pub penalty: f64,
     /// `∂penalty/∂θ` with respect to `(t, q)`.
     pub grad: State,
-    /// Smallest signed distance of an object point to the gripper, metres (+∞ when none near).
-    pub object_clearance: f64,
-    /// Smallest height of the gripper above the table, metres (+∞ without a table).
-    pub table_clearance: f64,
 }
 
 /// Penalty and gradient of the object points selected by `points` against the gripper at `pose`.
@@ -45,8 +41,6 @@ pub fn collision_penalty<'a>(
     let mut out = CollisionResult {
         penalty: 0.0,
         grad: [0.0; 7],
-        object_clearance: f64::INFINITY,
-        table_clearance: f64::INFINITY,
     };
     // Outside the grid a point is at least `padding` away; when that exceeds the margin it
     // adds nothing, and skipping the lookup is the common case for a mini-batch.
@@ -57,8 +51,11 @@ pub fn collision_penalty<'a>(
         if skip_outside && !preshape.sdf.contains(&local) {
             continue;
         }
+        // Most points of a mini-batch are far from the hand: one grid value bounds them.
+        if preshape.sdf.lower_bound(&local) >= margin {
+            continue;
+        }
         let (d, grad_local) = preshape.sdf.query(&local);
-        out.object_clearance = out.object_clearance.min(d);
         if d < margin {
             let v = margin - d;
             out.penalty += v * v;
@@ -75,9 +72,10 @@ pub fn collision_penalty<'a>(
         }
     }
     if let Some(z0) = table_z {
+        // (R v)_z = v · (Rᵀ e_z): one rotation for all vertices instead of one each.
+        let up_local = rotate_inv(&q, &Vec3::z());
         for v in &preshape.hull_vertices {
-            let h = rotate(&q, v).z + t.z - z0;
-            out.table_clearance = out.table_clearance.min(h);
+            let h = v.dot(&up_local) + t.z - z0;
             if h < margin {
                 let e = margin - h;
                 out.penalty += e * e;

@@ -211,12 +211,12 @@ impl Gripper {
                 parts,
                 sdf_padding: file.sdf.padding,
                 closing_box: closing_box(&file.inner_surface, &axis, width),
-                sdf: SdfGrid {
-                    origin: Vec3::zeros(),
-                    resolution: file.sdf.resolution,
-                    dims: [2, 2, 2],
-                    values: vec![0.0; 8],
-                },
+                sdf: SdfGrid::from_values(
+                    Vec3::zeros(),
+                    file.sdf.resolution,
+                    [2, 2, 2],
+                    Vec::new(),
+                ),
             });
         }
         let mut g = Self {
@@ -250,12 +250,7 @@ impl Gripper {
             }
             let dims =
                 [0, 1, 2].map(|k| (((hi[k] - lo[k]) / resolution).ceil() as usize + 1).max(2));
-            p.sdf = SdfGrid {
-                origin: lo,
-                resolution,
-                dims,
-                values: Vec::new(),
-            };
+            p.sdf = SdfGrid::from_values(lo, resolution, dims, Vec::new());
         }
         Ok(())
     }
@@ -340,10 +335,12 @@ fn read_cache(path: &Path, key: u64, gripper: &Gripper) -> std::io::Result<Vec<S
         if values.iter().any(|v| !v.is_finite()) {
             return Err(bad());
         }
-        grids.push(SdfGrid {
+        grids.push(SdfGrid::from_values(
+            p.sdf.origin,
+            p.sdf.resolution,
+            p.sdf.dims,
             values,
-            ..p.sdf.clone()
-        });
+        ));
     }
     Ok(grids)
 }

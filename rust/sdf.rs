@@ -21,7 +21,14 @@ pub struct SdfGrid {
     pub dims: [usize; 3],
     /// Signed distances, x fastest: index `i + nx (j + ny k)`.
     pub values: Vec<f32>,
+    /// Per block of `BLOCK³` cells, the least value of its lattice points (a cache-friendly lower
+    /// bound; see [`SdfGrid::lower_bound`]).
+    block_min: Vec<f32>,
+    block_dims: [usize; 3],
 }
+
+/// Cells per side of a block of the coarse lower-bound grid.
+const BLOCK: usize = 4;
 
 /// Signed distance from a point to the union of convex parts (negative inside).
 ///
@@ -56,11 +63,49 @@ impl SdfGrid {
                 signed_distance_to_parts(parts, &p) as f32
             })
             .collect();
+        Self::from_values(lo, resolution, dims, values)
+    }
+
+    /// A grid from sampled values (`values` empty for a grid whose values come later).
+    pub fn from_values(origin: Vec3, resolution: f64, dims: [usize; 3], values: Vec<f32>) -> Self {
+        let block_dims = dims.map(|n| (n - 1).div_ceil(BLOCK).max(1));
+        let mut block_min = vec![f32::INFINITY; block_dims.iter().product()];
+        if !values.is_empty() {
+            // A block's cells have their corners among lattice points BLOCK·b ..= BLOCK·(b + 1),
+            // so each lattice point counts for every block it bounds.
+            for k in 0..dims[2] {
+                for j in 0..dims[1] {
+                    for i in 0..dims[0] {
+                        let v = values[i + dims[0] * (j + dims[1] * k)];
+                        let blocks = |n: usize, nb: usize| {
+                            let hi = (n / BLOCK).min(nb - 1);
+                            let lo = if n % BLOCK == 0 && n > 0 {
+                                n / BLOCK - 1
+                            } else {
+                                hi
+                            };
+                            lo..=hi
+                        };
+                        for bk in blocks(k, block_dims[2]) {
+                            for bj in blocks(j, block_dims[1]) {
+                                for bi in blocks(i, block_dims[0]) {
+                                    let m = &mut block_min
+                                        [bi + block_dims[0] * (bj + block_dims[1] * bk)];
+                                    *m = m.min(v);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
         Self {
-            origin: lo,
+            origin,
             resolution,
             dims,
             values,
+            block_min,
+            block_dims,
         }
     }
 
@@ -94,6 +139,22 @@ impl SdfGrid {
     pub fn contains(&self, p_local: &Vec3) -> bool {
         let r = (p_local - self.origin) / self.resolution;
         (0..3).all(|a| r[a] >= 0.0 && r[a] <= (self.dims[a] - 1) as f64)
+    }
+
+    /// A lower bound of [`Self::query`]'s value at a hand-frame point inside the grid: the least
+    /// lattice value of the block of cells around it. The trilinear value is a convex combination
+    /// of its cell's corners, which all belong to that block. The block grid is 64× smaller than
+    /// the grid, so it stays in cache.
+    #[inline]
+    pub fn lower_bound(&self, p_local: &Vec3) -> f64 {
+        let r = (p_local - self.origin) / self.resolution;
+        // The cell that `query` interpolates in, and the block that holds it.
+        let b = [0, 1, 2].map(|a| {
+            let c =
+                (r[a].clamp(0.0, (self.dims[a] - 1) as f64).floor() as usize).min(self.dims[a] - 2);
+            (c / BLOCK).min(self.block_dims[a] - 1)
+        });
+        self.block_min[b[0] + self.block_dims[0] * (b[1] + self.block_dims[1] * b[2])] as f64
     }
 
     /// Signed distance and its gradient at a hand-frame point (trilinear).
@@ -178,6 +239,26 @@ mod tests {
         assert!((g_out - Vec3::y()).norm() < 1e-2);
         let (d_far, _) = grid.query(&Vec3::new(0.0, 0.5, 0.015));
         assert!(d_far > 0.4);
+    }
+
+    #[test]
+    fn lower_bound_never_exceeds_the_value() {
+        let parts = unit_box();
+        let grid = SdfGrid::build(
+            &parts,
+            Vec3::new(-0.03, -0.04, -0.02),
+            Vec3::new(0.03, 0.04, 0.05),
+            0.002,
+        );
+        for i in 0..2000 {
+            let f = i as f64;
+            let p = Vec3::new(
+                0.029 * (f * 0.37).sin(),
+                0.039 * (f * 0.71).cos(),
+                0.015 + 0.034 * (f * 0.13).sin(),
+            );
+            assert!(grid.lower_bound(&p) <= grid.query(&p).0 + 1e-12);
+        }
     }
 
     #[test]
