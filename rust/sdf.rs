@@ -223,15 +223,15 @@ mod tests {
         vec![ConvexPolyhedron::from_convex_hull(&pts).unwrap()]
     }
 
+    /// The grid of a 2 × 4 × 3 cm box standing on z = 0, 2 mm cells, 2 cm around it.
+    fn box_grid() -> SdfGrid {
+        let lo = Vec3::new(-0.03, -0.04, -0.02);
+        SdfGrid::build(&unit_box(), lo, Vec3::new(0.03, 0.04, 0.05), 0.002)
+    }
+
     #[test]
     fn signs_inside_and_outside() {
-        let parts = unit_box();
-        let grid = SdfGrid::build(
-            &parts,
-            Vec3::new(-0.03, -0.04, -0.02),
-            Vec3::new(0.03, 0.04, 0.05),
-            0.002,
-        );
+        let grid = box_grid();
         let (d_in, _) = grid.query(&Vec3::new(0.0, 0.0, 0.015));
         assert!((d_in + 0.01).abs() < 1e-3, "inside depth {d_in}");
         let (d_out, g_out) = grid.query(&Vec3::new(0.0, 0.0305, 0.015));
@@ -243,13 +243,7 @@ mod tests {
 
     #[test]
     fn lower_bound_never_exceeds_the_value() {
-        let parts = unit_box();
-        let grid = SdfGrid::build(
-            &parts,
-            Vec3::new(-0.03, -0.04, -0.02),
-            Vec3::new(0.03, 0.04, 0.05),
-            0.002,
-        );
+        let grid = box_grid();
         for i in 0..2000 {
             let f = i as f64;
             let p = Vec3::new(
@@ -263,13 +257,7 @@ mod tests {
 
     #[test]
     fn gradient_matches_finite_differences() {
-        let parts = unit_box();
-        let grid = SdfGrid::build(
-            &parts,
-            Vec3::new(-0.03, -0.04, -0.02),
-            Vec3::new(0.03, 0.04, 0.05),
-            0.002,
-        );
+        let grid = box_grid();
         for p in [
             Vec3::new(0.0031, 0.0247, 0.0113),
             Vec3::new(-0.0153, 0.0012, 0.0318),
