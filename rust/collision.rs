@@ -9,8 +9,8 @@
 use crate::cloud::ObjectCloud;
 use crate::gripper::Preshape;
 use crate::pose::{
-    contract, inverse_transform, quaternion, rotate, rotate_inv_jacobian, rotate_jacobian,
-    translation, State, Vec3,
+    contract, inverse_transform, quaternion, rotate, rotate_inv, rotate_inv_jacobian,
+    rotate_jacobian, translation, State, Vec3,
 };
 
 /// Collision penalty and its gradient.
@@ -174,17 +174,3 @@ pub fn clearances(
 ) -> (f64, f64) {
     NearbyPoints::new(cloud, &[preshape], pose).clearances(preshape, table_z, pose)
 }
-
-/// The signed distance of world points to the gripper at `pose` (for checks and tests).
-pub fn signed_distances_world(
-    points_world: &[Vec3],
-    preshape: &Preshape,
-    pose: &State,
-) -> Vec<f64> {
-    points_world
-        .iter()
-        .map(|p| preshape.sdf.query(&inverse_transform(pose, p)).0)
-        .collect()
-}
-
-use crate::pose::rotate_inv;

@@ -13,11 +13,10 @@ from pathlib import Path
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from .grippers import load_description
-    from .planning import METHODS, plan
+    from .planning import METHODS, plan, prepare_cloud
 
     if args.method not in METHODS:
         raise ValueError(f"unknown method {args.method!r}; available: {', '.join(METHODS)}")
-    from .planning import prepare_cloud
 
     cloud = prepare_cloud(args.cloud, max_points=args.max_points, seed=args.seed)
     viewpoint, table_z = args.viewpoint, args.table_z
