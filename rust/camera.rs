@@ -31,13 +31,22 @@ pub struct DepthCamera {
 
 impl DepthCamera {
     fn validate(&self) -> Result<()> {
-        if self.width == 0 || self.height == 0 || self.width * self.height > 16_000_000 {
+        if self.width == 0
+            || self.height == 0
+            || self
+                .width
+                .checked_mul(self.height)
+                .is_none_or(|n| n > 16_000_000)
+        {
             return Err(CoreError::invalid(
                 "camera width and height must be positive with at most 16 megapixels",
             ));
         }
         if !(self.fov_y > 0.0 && self.fov_y < std::f64::consts::PI) {
             return Err(CoreError::invalid("fov must be in (0°, 180°)"));
+        }
+        if !(self.max_depth.is_finite() && self.max_depth > 0.0) {
+            return Err(CoreError::invalid("max_depth must be a positive length"));
         }
         if !self.cam_to_world.iter().all(|v| v.is_finite()) {
             return Err(CoreError::invalid("camera pose must be finite"));

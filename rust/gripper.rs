@@ -144,8 +144,18 @@ impl Gripper {
             ));
         }
         let axis = Vec3::from(file.closing_axis);
-        if (axis.norm() - 1.0).abs() > 1e-6 {
-            return Err(format_error(path, "closing_axis must be a unit vector"));
+        if !(0..3).any(|k| (axis[k].abs() - 1.0).abs() < 1e-9) || (axis.norm() - 1.0).abs() > 1e-9 {
+            // The closing region is an axis-aligned box in the hand frame.
+            return Err(format_error(
+                path,
+                "closing_axis must be a coordinate axis of the hand frame, e.g. [0, 1, 0]",
+            ));
+        }
+        if !file.inner_surface.closing_sign.iter().any(|s| *s != 0) {
+            return Err(format_error(
+                path,
+                "inner_surface needs points on the finger pads (closing_sign ±1)",
+            ));
         }
         if file.preshapes.is_empty()
             || file
@@ -248,8 +258,7 @@ impl Gripper {
             if !(cells <= MAX_SDF_CELLS as f64) {
                 return Err(format_error(path, format!("sdf: a grid of {cells:.0} cells exceeds {MAX_SDF_CELLS}; raise sdf.resolution")));
             }
-            let dims =
-                [0, 1, 2].map(|k| (((hi[k] - lo[k]) / resolution).ceil() as usize + 1).max(2));
+            let dims = crate::sdf::lattice_dims(lo, hi, resolution);
             p.sdf = SdfGrid::from_values(lo, resolution, dims, Vec::new());
         }
         Ok(())
@@ -258,9 +267,9 @@ impl Gripper {
     /// Builds every preshape's grid from its parts (rayon inside each grid).
     pub fn build_grids(&mut self) {
         for p in &mut self.preshapes {
-            let lo = p.sdf.origin;
-            let hi = p.sdf.upper();
-            p.sdf = SdfGrid::build(&p.parts, lo, hi, p.sdf.resolution);
+            // The lattice recorded by set_grid_bounds, not one recomputed from its corners:
+            // rounding could add a point and the cache would never match.
+            p.sdf = SdfGrid::build_lattice(&p.parts, p.sdf.origin, p.sdf.resolution, p.sdf.dims);
         }
     }
 

@@ -74,7 +74,7 @@ impl Occlusion {
             ((umax - umin + 2.0 * margin) / pixel).ceil() as usize + 1,
             ((vmax - vmin + 2.0 * margin) / pixel).ceil() as usize + 1,
         );
-        if dims.0 * dims.1 > 16_000_000 {
+        if dims.0.checked_mul(dims.1).is_none_or(|n| n > 16_000_000) {
             return Err(CoreError::invalid(
                 "viewpoint: the cloud spans too wide an angle for a depth map",
             ));

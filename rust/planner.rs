@@ -2,9 +2,11 @@
 //! a TCP-to-centroid pull and SDF collision avoidance, over several gripper preshapes.
 //!
 //! Each preshape gets its own particle group, optimised jointly (the kernel acts within a
-//! group). At the end every particle is scored with every preshape; its matching error is the
-//! minimum over the preshapes at which it does not collide with the cloud or the table, and
-//! particles are ranked collision-free first, then by that error. [`SteinIcp::step`] takes an
+//! group). At the end every particle is scored with every preshape: its result is the
+//! lowest-error preshape at which it is collision-free (cloud, table, occluded space) and holds
+//! at least `min_points_in_grasp` cloud points between the pads; failing that, the lowest-error
+//! collision-free one; failing that, the lowest-error one. Particles are ranked by the same three
+//! classes, then by matching error. [`SteinIcp::step`] takes an
 //! optional extra score per particle so that a learned prior (the hybrid planner) can drive the
 //! same particle state between iterations.
 
@@ -141,6 +143,12 @@ impl PlanParams {
                 )));
             }
         }
+        if !(self.matching.length_scale >= 1e-6 && self.matching.cutoff <= 0.1) {
+            // Smaller scales overflow 1/L²; larger cut-offs make the band grid huge.
+            return Err(CoreError::invalid(
+                "length_scale must be at least 1e-6 m and cutoff at most 0.1 m",
+            ));
+        }
         if self.particles > 100_000 || self.iterations > 100_000 {
             return Err(CoreError::invalid(
                 "particles and iterations must each be at most 100000",
@@ -167,6 +175,9 @@ pub struct Grasp {
     pub collision_free: bool,
     /// Cloud points inside the closing region between the pads.
     pub points_in_grasp: usize,
+    /// Collision-free with at least `min_points_in_grasp` points between the pads: the grasps
+    /// that rank first.
+    pub holds: bool,
     /// The preshape group the particle was optimised in.
     pub group: usize,
     /// How deep the gripper reaches into the occluded space behind the observed surface
@@ -434,8 +445,9 @@ impl SteinIcp {
         Ok(())
     }
 
-    /// Scores every particle at every preshape and ranks them (collision-free first, then by the
-    /// matching error, then by particle index).
+    /// Scores every particle at every preshape and ranks them: collision-free and holding
+    /// points first, then collision-free, then the rest; within a class by matching error, then
+    /// by particle index.
     pub fn finish(&self, preshapes: Option<&[usize]>) -> Result<Vec<Grasp>> {
         let all: Vec<usize> = (0..self.gripper.preshapes.len()).collect();
         let candidates = preshapes.unwrap_or(&all);
@@ -451,6 +463,7 @@ impl SteinIcp {
             .par_iter()
             .enumerate()
             .map(|(i, theta)| {
+                let finite = theta.iter().all(|v| v.is_finite());
                 // Errors first; then clearances in ascending order of error, stopping at the
                 // first free preshape (it is the best), which usually needs one or two checks.
                 let mut scored: Vec<(usize, f64)> = candidates
@@ -485,8 +498,11 @@ impl SteinIcp {
                             .map(|s| o.behind(&transform(theta, s)).0)
                             .fold(f64::NEG_INFINITY, f64::max)
                     });
-                    let free =
-                        obj > p.object_clearance && table > p.table_clearance && occluded <= 0.0;
+                    // A diverged (non-finite) state is never reported free.
+                    let free = finite
+                        && obj > p.object_clearance
+                        && table > p.table_clearance
+                        && occluded <= 0.0;
                     let g = Grasp {
                         pose: *theta,
                         preshape: k,
@@ -496,6 +512,7 @@ impl SteinIcp {
                         table_clearance: table,
                         collision_free: free,
                         points_in_grasp: near.count_in_closing_box(pre),
+                        holds: false,
                         group: self.groups[i],
                         occluded_depth: occluded,
                     };
@@ -517,8 +534,10 @@ impl SteinIcp {
                 best.expect("at least one preshape")
             })
             .collect();
-        let holds = |g: &Grasp| g.collision_free && g.points_in_grasp >= p.min_points_in_grasp;
-        let order = |g: &Grasp| (!holds(g), !g.collision_free, g.matching_error);
+        for g in grasps.iter_mut() {
+            g.holds = g.collision_free && g.points_in_grasp >= p.min_points_in_grasp;
+        }
+        let order = |g: &Grasp| (!g.holds, !g.collision_free, g.matching_error);
         grasps.sort_by(|a, b| {
             order(a)
                 .partial_cmp(&order(b))

@@ -380,6 +380,8 @@ fn grasps_to_dict<'py>(py: Python<'py>, grasps: &[Grasp]) -> PyResult<Bound<'py,
     d.set_item("group", int(|g| g.group as i64).into_pyarray(py))?;
     let free: Vec<bool> = grasps.iter().map(|g| g.collision_free).collect();
     d.set_item("collision_free", free.into_pyarray(py))?;
+    let holds: Vec<bool> = grasps.iter().map(|g| g.holds).collect();
+    d.set_item("holds", holds.into_pyarray(py))?;
     Ok(d)
 }
 

@@ -27,6 +27,11 @@ pub struct SdfGrid {
     block_dims: [usize; 3],
 }
 
+/// Lattice points per axis that cover `[lo, hi]` at `resolution` (at least 2).
+pub fn lattice_dims(lo: Vec3, hi: Vec3, resolution: f64) -> [usize; 3] {
+    [0, 1, 2].map(|k| (((hi[k] - lo[k]) / resolution).ceil() as usize + 1).max(2))
+}
+
 /// Cells per side of a block of the coarse lower-bound grid.
 const BLOCK: usize = 4;
 
@@ -53,7 +58,17 @@ pub fn signed_distance_to_parts(parts: &[ConvexPolyhedron], p_local: &Vec3) -> f
 impl SdfGrid {
     /// Samples the signed distance of `parts` on a lattice covering `[lo, hi]` (hand frame).
     pub fn build(parts: &[ConvexPolyhedron], lo: Vec3, hi: Vec3, resolution: f64) -> Self {
-        let dims = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / resolution).ceil() as usize + 1).max(2));
+        Self::build_lattice(parts, lo, resolution, lattice_dims(lo, hi, resolution))
+    }
+
+    /// Samples the signed distance of `parts` on the lattice `origin + resolution · (i, j, k)`,
+    /// `(i, j, k) < dims`.
+    pub fn build_lattice(
+        parts: &[ConvexPolyhedron],
+        lo: Vec3,
+        resolution: f64,
+        dims: [usize; 3],
+    ) -> Self {
         let (nx, ny) = (dims[0], dims[1]);
         let values: Vec<f32> = (0..dims[0] * dims[1] * dims[2])
             .into_par_iter()

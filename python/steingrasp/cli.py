@@ -13,23 +13,24 @@ from pathlib import Path
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from .grippers import load_description
-    from .planning import METHODS, plan, prepare_cloud
+    from .io import load_cloud
+    from .planning import METHODS, plan
 
     if args.method not in METHODS:
         raise ValueError(f"unknown method {args.method!r}; available: {', '.join(METHODS)}")
 
-    cloud = prepare_cloud(args.cloud, max_points=args.max_points, seed=args.seed)
+    cloud = load_cloud(args.cloud)
     viewpoint, table_z = args.viewpoint, args.table_z
     view_file = Path(args.cloud).with_name("view.json")
-    if viewpoint is None and not args.no_occlusion and view_file.is_file():
+    if view_file.is_file():
         # A cloud written by `steingrasp views` sits beside its scene description.
-        from .views import View
-
-        view = View.load(view_file.parent)
-        viewpoint = view.camera_pose[:3, 3].tolist()
-        table_z = view.table_z if table_z is None else table_z
+        scene = _read_scene(view_file)
+        if table_z is None:
+            table_z = scene["table_z"]
+        if viewpoint is None and not args.no_occlusion:
+            viewpoint = scene["camera"]
         if not args.quiet:
-            print(f"using the camera position and table of {view_file}")
+            print(f"using the table height and camera position of {view_file}")
     if args.no_occlusion:
         viewpoint = None
     grasps = plan(
@@ -47,13 +48,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     )
     grasps.meta["cloud_file"] = str(args.cloud)
     kept = grasps.top(args.top) if args.top else grasps
-    kept.timing_s = grasps.timing_s
-    kept.meta = grasps.meta
     kept.save(args.output)
     free = int(grasps.collision_free.sum())
     if not args.quiet:
         print(
-            f"planned {len(grasps)} grasps ({free} collision-free) on {len(cloud)} points in "
+            f"planned {len(grasps)} grasps ({free} collision-free) on "
+            f"{grasps.meta['points_used']} points in "
             f"{grasps.timing_s['total_s']:.2f} s; wrote the best {len(kept)} to {args.output}"
         )
         for i in range(min(5, len(kept))):
@@ -83,6 +83,20 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _read_scene(path: Path) -> dict:
+    """Table height and camera position from a ``view.json`` (format steingrasp.view/1)."""
+    import json
+
+    try:
+        d = json.loads(path.read_text())
+        return {
+            "table_z": float(d["table"]["z"]),
+            "camera": [float(v) for v in [row[3] for row in d["camera_pose"][:3]]],
+        }
+    except (OSError, ValueError, KeyError, TypeError, IndexError) as e:
+        raise ValueError(f"{path}: not a readable view description ({e})") from e
+
+
 def _cmd_views(args: argparse.Namespace) -> int:
     from .views import Camera, render_views
     from .viz import render_views_sheet
@@ -99,6 +113,44 @@ def _cmd_views(args: argparse.Namespace) -> int:
         [(v.points, v.name) for v in views], out / "views.png", table_z=args.table_z
     )
     print(f"wrote {sheet}")
+    return 0
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    import json
+
+    from . import sim
+    from .grasps import GraspSet
+
+    grasps = GraspSet.load(args.grasps)
+    if args.top:
+        grasps = grasps.top(args.top)
+    outcomes = sim.evaluate(args.scene, grasps, workers=args.workers, progress=not args.quiet)
+    print(f"{'#':>3s}  {'width':>7s}  {'reason':20s} {'finger gap':>10s} {'lift':>7s}")
+    for i, o in enumerate(outcomes):
+        print(
+            f"{i + 1:3d}  {grasps.widths[i] * 1000:5.1f}mm  {o.reason:20s} "
+            f"{o.finger_gap * 1000:8.1f}mm {o.lift_height:7.3f}"
+        )
+    wins = sum(o.success for o in outcomes)
+    print(f"{wins} of {len(outcomes)} grasps held the object")
+    if args.output:
+        Path(args.output).write_text(
+            json.dumps(
+                {
+                    "grasps": str(args.grasps),
+                    "scene": str(args.scene),
+                    "outcomes": [o.to_dict() for o in outcomes],
+                },
+                indent=2,
+            )
+        )
+        print(f"wrote {args.output}")
+    if args.render:
+        from .sim.render import render_trial
+
+        outcome = render_trial(args.scene, grasps.poses[0], float(grasps.widths[0]), args.render)
+        print(f"wrote {args.render} (grasp 1: {outcome.reason})")
     return 0
 
 
@@ -162,6 +214,15 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("--noise", type=float, default=0.0, help="depth noise std, metres")
     vw.add_argument("--seed", type=int, default=0)
     vw.set_defaults(func=_cmd_views)
+    ev = sub.add_parser("evaluate", help="lift-and-shake grasps in MuJoCo")
+    ev.add_argument("--grasps", required=True, help="grasp file (steingrasp.grasps/1)")
+    ev.add_argument("--scene", required=True, help="view folder (with view.json) or mesh file")
+    ev.add_argument("--top", type=int, default=0, help="evaluate only the best N (0: all)")
+    ev.add_argument("--workers", type=int, default=1, help="parallel processes")
+    ev.add_argument("-o", "--output", help="write the outcomes as JSON")
+    ev.add_argument("--render", metavar="PNG", help="contact sheet of the first grasp's trial")
+    ev.add_argument("-q", "--quiet", action="store_true")
+    ev.set_defaults(func=_cmd_evaluate)
     return p
 
 

@@ -50,11 +50,12 @@ def prepare_cloud(cloud, max_points: int = DEFAULT_MAX_POINTS, seed: int = 0) ->
     if len(pts) > _PRETHIN_POINTS:
         keep = np.random.default_rng(seed).choice(len(pts), _PRETHIN_POINTS, replace=False)
         pts = pts[np.sort(keep)]
-    voxel = 0.002
-    while len(pts) > max_points:
-        pts = _core.voxel_downsample(pts, voxel)
+    out, voxel = pts, 0.002
+    while len(out) > max_points:
+        # Always from the original points: centroids of centroids drift.
+        out = _core.voxel_downsample(pts, voxel)
         voxel *= 2.0
-    return np.ascontiguousarray(pts, dtype=np.float64)
+    return np.ascontiguousarray(out, dtype=np.float64)
 
 
 def _plan_as_icp(
@@ -157,7 +158,9 @@ def plan(
     Returns
     -------
     GraspSet
-        Best first: collision-free grasps by ascending matching error, then the rest.
+        Best first: grasps that are collision-free and hold cloud points between the pads (at
+        least ``min_points_in_grasp``, default 10), then the other collision-free ones, then the
+        rest; each class by ascending matching error.
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; available: {', '.join(METHODS)}")
@@ -169,8 +172,10 @@ def plan(
     if top is not None:
         _check_count(top, "top", minimum=0)
     t0 = time.perf_counter()
-    pts = prepare_cloud(cloud, max_points=max_points, seed=seed)
-    table = float(pts[:, 2].min()) if table_z is None else float(table_z)
+    raw = load_cloud(cloud) if isinstance(cloud, (str, Path)) else as_cloud(cloud)
+    pts = prepare_cloud(raw, max_points=max_points, seed=seed)
+    # The table from the full cloud: downsampling lifts the lowest point by up to half a voxel.
+    table = float(raw[:, 2].min()) if table_z is None else float(table_z)
     if not np.isfinite(table):
         raise ValueError(f"table_z must be finite, got {table_z}")
     if centroid is not None:
@@ -268,8 +273,7 @@ def _to_grasp_set(result: dict, gripper, method: str, seed: int, params: dict) -
     worst = (cutoff / length) ** 2
     err = np.asarray(result["matching_error"], dtype=float)
     free = np.asarray(result["collision_free"], dtype=bool)
-    min_points = int(params.get("min_points_in_grasp", 10))
-    holds = free & (np.asarray(result["points_in_grasp"]) >= min_points)
+    holds = np.asarray(result["holds"], dtype=bool)
     states = np.asarray(result["poses"], dtype=float)
     return GraspSet(
         poses=pose_from_tq(states[:, :3], states[:, 3:]),

@@ -1,0 +1,58 @@
+"""Naive grasp baselines to sanity-check the evaluator and the planners against.
+
+``top_down(cloud)``: the hand points straight down over the cloud's centroid, its fingers closing
+along the cloud's narrower horizontal principal axis, fully open, fingertips 3 cm below the
+cloud's top (but at least 2 cm above the table).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .grasps import GraspSet
+from .io import as_cloud
+
+#: The Franka hand's TCP in its hand frame (gripper.json "tcp").
+_TCP_LOCAL = np.array([0.0, 0.0, 0.1029])
+
+
+def top_down(cloud, table_z: float | None = None, width: float = 0.08) -> GraspSet:
+    """The naive top-down grasp of a cloud.
+
+    Parameters
+    ----------
+    cloud : (n, 3) float
+        Object points, world frame (+z up), metres.
+    table_z : float, optional
+        Table height; the cloud's lowest point by default.
+    width : float
+        Opening, metres.
+
+    Returns
+    -------
+    GraspSet
+        One grasp.
+    """
+    pts = as_cloud(cloud)
+    table = float(pts[:, 2].min()) if table_z is None else float(table_z)
+    centroid = pts.mean(axis=0)
+    xy = pts[:, :2] - centroid[:2]
+    # The eigenvector of the smaller variance is the narrow side: close the fingers along it.
+    _, vecs = np.linalg.eigh(xy.T @ xy / max(len(pts), 1))
+    closing = np.array([vecs[0, 0], vecs[1, 0], 0.0])
+    approach = np.array([0.0, 0.0, -1.0])
+    rot = np.column_stack([np.cross(closing, approach), closing, approach])
+    tcp = np.array([centroid[0], centroid[1], max(pts[:, 2].max() - 0.03, table + 0.02)])
+    pose = np.eye(4)
+    pose[:3, :3] = rot
+    pose[:3, 3] = tcp - rot @ _TCP_LOCAL
+    return GraspSet(
+        poses=pose[None],
+        widths=np.array([width]),
+        scores=np.array([1.0]),
+        matching_errors=np.array([np.nan]),
+        collision_free=np.array([True]),
+        energies=None,
+        method="top-down",
+        tcp_local=_TCP_LOCAL.copy(),
+    )

@@ -1,0 +1,57 @@
+"""MuJoCo lift-and-shake evaluation of grasps (DESIGN.md, "The evaluator (MuJoCo)").
+
+A free-floating Franka hand, welded to a mocap body, starts 5 cm back along its approach axis,
+approaches, closes with the Franka Hand's 70 N, lifts 0.2 m and shakes; each trial ends with
+one of :data:`~steingrasp.sim.protocol.REASONS`. :func:`steingrasp.sim.render.render_trial`
+writes a PNG contact sheet of one trial (needs ``MUJOCO_GL=egl`` or ``osmesa``).
+
+Example
+-------
+>>> from steingrasp import sim
+>>> outcomes = sim.evaluate("assets/objects/005_tomato_soup_can/views/yaw000_h0.70", grasps)
+"""
+
+from __future__ import annotations
+
+from .inputs import check_grasps, resolve_scene, split_params
+from .protocol import REASONS, Outcome, TrialParams, run_trial
+from .runner import run_all
+from .scene import build_scene
+
+__all__ = ["REASONS", "Outcome", "TrialParams", "build_scene", "evaluate", "run_trial"]
+
+
+def evaluate(scene, grasps, workers: int = 1, progress: bool = False, **params) -> list[Outcome]:
+    """Lift-and-shake outcomes of grasps in a scene.
+
+    Parameters
+    ----------
+    scene : View, path of a view folder, or path of a mesh
+        The object and table; a bare mesh rests on the table ``z = 0`` at yaw 0.
+    grasps : GraspSet or (poses (n, 4, 4), widths (n,))
+        Hand-frame poses in the world (+z approach, fingers along ±y) and opening widths, m.
+    workers : int
+        Worker processes (spawn); the outcomes do not depend on it.
+    progress : bool
+        Show a progress bar.
+    **params
+        Fields of :class:`TrialParams` and ``density``, ``friction``, ``grip_force`` of
+        :func:`build_scene`.
+
+    Returns
+    -------
+    list of Outcome
+        One per grasp, in input order.
+
+    Raises
+    ------
+    ValueError
+        Unknown or missing mesh, non-finite or non-rigid pose, width outside [0, 0.08] m,
+        empty grasp set, or unknown parameter.
+    """
+    mesh, pose, table_z = resolve_scene(scene)
+    poses, widths = check_grasps(grasps)
+    scene_kw, trial = split_params(params)
+    if int(workers) < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    return run_all(mesh, pose, table_z, scene_kw, trial, poses, widths, int(workers), progress)

@@ -1,0 +1,343 @@
+"""One lift-and-shake trial of a grasp: pre-grasp, approach, close, lift, shake.
+
+The phases and checks follow the public lift-and-shake protocols (a free-floating hand, a
+pre-grasp offset along the approach axis, close, lift, shake; success = the object is still
+between the fingers). Each parameter of :class:`TrialParams` names its source. A trial is
+deterministic: MuJoCo is run from a fixed initial state with no noise.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import mujoco
+import numpy as np
+
+from .scene import Handles
+
+#: The outcome reasons, in the order the protocol checks them.
+REASONS = (
+    "collision_at_start",
+    "pushed_on_approach",
+    "missed",
+    "slipped_on_lift",
+    "dropped_on_shake",
+    "success",
+)
+#: Tool-centre point in the hand frame, m (gripper.json "tcp").
+TCP = np.array([0.0, 0.0, 0.1029])
+#: Largest finger opening, m (gripper.json "max_width"; each finger slides 0..0.04).
+MAX_WIDTH = 0.08
+
+
+@dataclass(frozen=True)
+class TrialParams:
+    """Parameters of a trial (times in s, lengths in m, angles in degrees).
+
+    Attributes
+    ----------
+    pregrasp_offset : float
+        Start this far back along the approach axis (hand −z): 5 cm, DESIGN.md (not
+        checked here against GraspDataGen / OMG-Planner's own standoffs).
+    open_margin : float
+        Fingers start open to ``min(width + open_margin, 0.08)``: chosen here (1 cm).
+    start_penetration : float
+        A hand–object or hand–table contact deeper than this at the start is
+        ``collision_at_start``: chosen here (0.5 mm, tolerance of the convex pieces).
+    settle_time : float
+        The object settles on the table before the approach: chosen here.
+    approach_time : float
+        Mocap moves from the pre-grasp to the grasp pose: chosen here (0.3 s).
+    push_tolerance : float
+        Object displacement on approach above this is ``pushed_on_approach``: chosen here.
+    close_time, close_hold : float
+        The finger target ramps to 0 over ``close_time``, then holds ``close_hold``:
+        chosen here (0.2 s + 0.15 s; not matched to the real hand's closing speed).
+    min_gap : float
+        A finger gap below this after closing is ``missed``: chosen here (2 mm).
+    lift_height, lift_time, lift_hold : float
+        Lift 0.2 m (DESIGN.md) over ``lift_time`` (0.5 s) and hold (0.1 s): the times
+        are chosen here.
+    min_lift : float
+        The object must rise at least this much with the hand: chosen here (half the lift).
+    shake_shift, shake_angle, shake_period, shake_cycles : float, float, float, int
+        Shake: ``shake_cycles`` sine periods of ``shake_period`` each of a world-x shift,
+        a world-z shift (±``shake_shift``), a wrist rotation about the approach axis and
+        one about the hand y axis (±``shake_angle``). Translations plus wrist rotations
+        follow DESIGN.md ("as in public lift-and-shake protocols"); the amplitudes
+        (3 cm, 20°), the axes and the timing are chosen here, not copied from a protocol.
+    hold_time : float
+        Wait after the shake before the final check: chosen here.
+    max_drift : float
+        After the shake, the object's offset in the hand frame must not have moved more
+        than this since the lift: chosen here (5 cm; a held object may pivot about the
+        finger axis by a centimetre or so in the wrist rotations).
+    """
+
+    pregrasp_offset: float = 0.05
+    open_margin: float = 0.01
+    start_penetration: float = 5e-4
+    settle_time: float = 0.1
+    approach_time: float = 0.3
+    approach_hold: float = 0.05
+    push_tolerance: float = 0.02
+    close_time: float = 0.2
+    close_hold: float = 0.15
+    min_gap: float = 0.002
+    lift_height: float = 0.2
+    lift_time: float = 0.5
+    lift_hold: float = 0.1
+    min_lift: float = 0.1
+    shake_shift: float = 0.03
+    shake_angle: float = 20.0
+    shake_period: float = 0.25
+    shake_cycles: int = 1
+    hold_time: float = 0.1
+    max_drift: float = 0.05
+
+
+@dataclass
+class Outcome:
+    """The result of one trial.
+
+    Attributes
+    ----------
+    reason : str
+        One of :data:`REASONS`.
+    success : bool
+        ``reason == "success"``.
+    approach_displacement : float
+        Object displacement during the approach, m (NaN if not reached).
+    finger_gap : float
+        Distance between the fingers after closing (sum of both joints), m.
+    lift_height : float
+        Rise of the object's centre of mass during the lift, m.
+    object_hand_distance : float
+        Final distance from the object's centre of mass to the tool-centre point, m.
+    drift : float
+        Change of the object's position in the hand frame from after the lift to the end, m.
+    sim_time, wall_time : float
+        Simulated and wall-clock seconds of the trial.
+    """
+
+    reason: str
+    success: bool
+    approach_displacement: float = float("nan")
+    finger_gap: float = float("nan")
+    lift_height: float = float("nan")
+    object_hand_distance: float = float("nan")
+    drift: float = float("nan")
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+
+    def to_dict(self) -> dict:
+        """The outcome as a JSON-ready dict."""
+        return asdict(self)
+
+
+def _smooth(s: float) -> float:
+    """Cosine ease 0 → 1 on ``s`` in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return 0.5 - 0.5 * np.cos(np.pi * s)
+
+
+def _axis_rot(axis: np.ndarray, deg: float) -> np.ndarray:
+    """(3, 3) rotation by ``deg`` about a unit ``axis``."""
+    q = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(q, np.asarray(axis, float), np.deg2rad(deg))
+    m = np.zeros(9)
+    mujoco.mju_quat2Mat(m, q)
+    return m.reshape(3, 3)
+
+
+class _Trial:
+    """The state of one running trial."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, h: Handles):
+        self.m, self.d, self.h = model, data, h
+        self.obj_geoms = set(np.flatnonzero(model.geom_bodyid == h.object_body).tolist())
+
+    def set_mocap(self, pose: np.ndarray) -> None:
+        """Moves the mocap body to a (4, 4) hand pose, world frame."""
+        self.d.mocap_pos[self.h.mocap_id] = pose[:3, 3]
+        mujoco.mju_mat2Quat(self.d.mocap_quat[self.h.mocap_id], pose[:3, :3].ravel())
+
+    def run(self, duration: float, pose_at=None, ctrl_at=None) -> None:
+        """Steps for ``duration`` s; ``pose_at(s)`` / ``ctrl_at(s)`` with s in [0, 1]."""
+        n = max(1, int(round(duration / self.m.opt.timestep)))
+        for i in range(n):
+            s = (i + 1) / n
+            if pose_at is not None:
+                self.set_mocap(pose_at(s))
+            if ctrl_at is not None:
+                self.d.ctrl[self.h.actuator] = ctrl_at(s)
+            mujoco.mj_step(self.m, self.d)
+
+    def contacts(self, min_depth: float = 0.0) -> set[tuple[int, int]]:
+        """Body pairs (sorted ids) in contact deeper than ``min_depth`` (m)."""
+        out = set()
+        for c in self.d.contact[: self.d.ncon]:
+            if -c.dist >= min_depth:
+                b1 = int(self.m.geom_bodyid[c.geom[0]])
+                b2 = int(self.m.geom_bodyid[c.geom[1]])
+                if c.geom[0] == self.h.table_geom or c.geom[1] == self.h.table_geom:
+                    b1, b2 = (-1, b2) if c.geom[0] == self.h.table_geom else (b1, -1)
+                out.add((min(b1, b2), max(b1, b2)))
+        return out
+
+    def both_fingers_touch(self) -> bool:
+        """Whether both fingers touch the object."""
+        cs, o = self.contacts(), self.h.object_body
+        return all(tuple(sorted((f, o))) in cs for f in (self.h.left_finger, self.h.right_finger))
+
+    def hand_pose(self) -> np.ndarray:
+        """The hand body's (4, 4) pose, world frame."""
+        p = np.eye(4)
+        p[:3, :3] = self.d.xmat[self.h.hand_body].reshape(3, 3)
+        p[:3, 3] = self.d.xpos[self.h.hand_body]
+        return p
+
+    def obj_com(self) -> np.ndarray:
+        """The object's centre of mass (3,), world frame."""
+        return self.d.xipos[self.h.object_body].copy()
+
+    def obj_in_hand(self) -> np.ndarray:
+        """The object's centre of mass (3,), hand frame."""
+        p = self.hand_pose()
+        return p[:3, :3].T @ (self.obj_com() - p[:3, 3])
+
+    def gap(self) -> float:
+        """Distance between the fingers, m."""
+        return float(self.d.qpos[self.h.finger_qpos].sum())
+
+
+def run_trial(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    handles: Handles,
+    grasp_pose: np.ndarray,
+    width: float,
+    params: TrialParams | None = None,
+    on_phase=None,
+) -> Outcome:
+    """Runs one lift-and-shake trial of a grasp.
+
+    Parameters
+    ----------
+    model, data, handles
+        A scene from :func:`~steingrasp.sim.scene.build_scene`; ``data`` is reset here.
+    grasp_pose : (4, 4) float
+        The hand frame's pose in the world at the grasp (+z approach, fingers along ±y).
+    width : float
+        The planned finger opening, m, in [0, 0.08].
+    params : TrialParams, optional
+    on_phase : callable, optional
+        Called as ``on_phase(name)`` at the end of each phase ("start", "approach", "close",
+        "lift", "shake"), e.g. to render frames.
+
+    Returns
+    -------
+    Outcome
+    """
+    p = params or TrialParams()
+    t0 = time.perf_counter()
+    m, d, h = model, data, handles
+    tr = _Trial(m, d, h)
+    grasp = np.asarray(grasp_pose, dtype=float)
+    approach = grasp[:3, 2]
+    pre = grasp.copy()
+    pre[:3, 3] -= p.pregrasp_offset * approach
+    q_open = min(width + p.open_margin, MAX_WIDTH) / 2.0
+
+    def done(reason: str, **kw) -> Outcome:
+        return Outcome(
+            reason, reason == "success", sim_time=float(d.time),
+            wall_time=time.perf_counter() - t0, **kw,
+        )  # fmt: skip
+
+    # Initial state: hand at the pre-grasp pose with the fingers open.
+    mujoco.mj_resetData(m, d)
+    d.qpos[h.hand_qpos : h.hand_qpos + 3] = pre[:3, 3]
+    mujoco.mju_mat2Quat(d.qpos[h.hand_qpos + 3 : h.hand_qpos + 7], pre[:3, :3].ravel())
+    d.qpos[h.finger_qpos] = q_open
+    d.ctrl[h.actuator] = q_open
+    tr.set_mocap(pre)
+    mujoco.mj_forward(m, d)
+    note = on_phase or (lambda name: None)
+    note("start")
+    hand = set(int(b) for b in (h.hand_body, h.left_finger, h.right_finger))
+    for b1, b2 in tr.contacts(p.start_penetration):
+        if (b1 in hand) != (b2 in hand):  # hand vs object or table
+            return done("collision_at_start")
+
+    tr.run(p.settle_time)
+    com0 = tr.obj_com()
+
+    # Approach.
+    def approach_at(s: float) -> np.ndarray:
+        x = pre.copy()
+        x[:3, 3] = pre[:3, 3] + _smooth(s) * (grasp[:3, 3] - pre[:3, 3])
+        return x
+
+    tr.run(p.approach_time, pose_at=approach_at)
+    tr.run(p.approach_hold)
+    note("approach")
+    disp = float(np.linalg.norm(tr.obj_com() - com0))
+    if disp > p.push_tolerance:
+        return done("pushed_on_approach", approach_displacement=disp)
+
+    # Close.
+    tr.run(p.close_time, ctrl_at=lambda s: q_open * (1.0 - s))
+    tr.run(p.close_hold)
+    note("close")
+    gap = tr.gap()
+    if gap < p.min_gap or not tr.both_fingers_touch():
+        return done("missed", approach_displacement=disp, finger_gap=gap)
+
+    # Lift.
+    com1 = tr.obj_com()
+
+    def lift_at(s: float) -> np.ndarray:
+        x = grasp.copy()
+        x[2, 3] += p.lift_height * _smooth(s)
+        return x
+
+    tr.run(p.lift_time, pose_at=lift_at)
+    tr.run(p.lift_hold)
+    note("lift")
+    rise = float(tr.obj_com()[2] - com1[2])
+    kw = dict(approach_displacement=disp, finger_gap=gap, lift_height=rise)
+    if rise < p.min_lift or not tr.both_fingers_touch():
+        return done("slipped_on_lift", **kw)
+
+    # Shake: world-x shift, world-z shift, rotation about hand z, rotation about hand y.
+    top = lift_at(1.0)
+    rel0 = tr.obj_in_hand()
+
+    def shake(kind: int):
+        def at(s: float) -> np.ndarray:
+            a = np.sin(2.0 * np.pi * p.shake_cycles * s)
+            x = top.copy()
+            if kind == 0:
+                x[0, 3] += p.shake_shift * a
+            elif kind == 1:
+                x[2, 3] += p.shake_shift * a
+            else:
+                axis = np.array([0.0, 0.0, 1.0]) if kind == 2 else np.array([0.0, 1.0, 0.0])
+                x[:3, :3] = top[:3, :3] @ _axis_rot(axis, p.shake_angle * a)
+            return x
+
+        return at
+
+    for kind in range(4):
+        tr.run(p.shake_period * p.shake_cycles, pose_at=shake(kind))
+    tr.run(p.hold_time, pose_at=lambda s: top)
+    note("shake")
+    drift = float(np.linalg.norm(tr.obj_in_hand() - rel0))
+    hp = tr.hand_pose()
+    dist = float(np.linalg.norm(tr.obj_com() - hp[:3, :3] @ TCP - hp[:3, 3]))
+    kw.update(object_hand_distance=dist, drift=drift)
+    held = tr.both_fingers_touch() and drift <= p.max_drift
+    held = held and tr.obj_com()[2] - com1[2] >= p.min_lift
+    return done("success" if held else "dropped_on_shake", **kw)

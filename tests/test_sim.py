@@ -1,0 +1,171 @@
+"""Tests of the MuJoCo lift-and-shake evaluator (steingrasp.sim)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+pytest.importorskip("coacd")
+trimesh = pytest.importorskip("trimesh")
+
+from steingrasp import sim  # noqa: E402
+from steingrasp.sim.protocol import REASONS, TCP  # noqa: E402
+
+#: Hand +z pointing down with its finger axis y along world x: Rz(90°) · diag(1, −1, −1).
+DOWN_X = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+def top_down(tcp_world, rot=DOWN_X) -> np.ndarray:
+    """(4, 4) hand pose with rotation ``rot`` and its tool-centre point at ``tcp_world``."""
+    pose = np.eye(4)
+    pose[:3, :3] = rot
+    pose[:3, 3] = np.asarray(tcp_world, float) - rot @ TCP
+    return pose
+
+
+@pytest.fixture(scope="module", autouse=True)
+def private_cache(tmp_path_factory):
+    """CoACD results of the test meshes go to a temporary cache."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("STEINGRASP_CACHE", str(tmp_path_factory.mktemp("cache")))
+        yield
+
+
+def box_mesh(tmp_path_factory, extents, name) -> str:
+    """A box mesh file centred over the origin, resting on z = 0."""
+    box = trimesh.creation.box(extents)
+    box.apply_translation([0.0, 0.0, extents[2] / 2])
+    path = tmp_path_factory.mktemp("meshes") / f"{name}.stl"
+    box.export(path)
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def narrow_box(tmp_path_factory) -> str:
+    """A 5 × 12 × 6 cm box: its 5 cm side along world x."""
+    return box_mesh(tmp_path_factory, [0.05, 0.12, 0.06], "narrow")
+
+
+@pytest.fixture(scope="module")
+def wide_box(tmp_path_factory) -> str:
+    """A 10 × 12 × 6 cm box: wider than the hand opens."""
+    return box_mesh(tmp_path_factory, [0.10, 0.12, 0.06], "wide")
+
+
+def test_top_down_grasp_of_a_box_succeeds(narrow_box):
+    pose = top_down([0.0, 0.0, 0.04])  # fingertips 2 cm below the top face
+    assert np.allclose(pose[:3, :3] @ [0, 1, 0], [1, 0, 0])  # fingers close across 5 cm
+    (o,) = sim.evaluate(narrow_box, ([pose], [0.06]))
+    print(o)
+    assert o.reason == "success", o
+    assert o.success
+    assert 0.045 < o.finger_gap < 0.05  # the box's 5 cm, less the contacts' softness
+    assert o.lift_height > 0.18
+    assert o.approach_displacement < 0.005
+    assert o.drift < 0.02
+    assert o.wall_time < 1.0
+
+
+def test_grasp_in_empty_air_is_missed(narrow_box):
+    (o,) = sim.evaluate(narrow_box, ([top_down([0.3, 0.0, 0.04])], [0.06]))
+    assert o.reason == "missed"
+    assert o.finger_gap < 0.002
+
+
+def test_grasp_through_the_object_collides_at_start(narrow_box):
+    # Fingers across the 12 cm side at 8 cm, TCP on the table: at the pre-grasp (5 cm up)
+    # the fingertips sit inside the 6 cm tall box.
+    rot = np.diag([1.0, -1.0, -1.0])  # finger axis along world y
+    (o,) = sim.evaluate(narrow_box, ([top_down([0.0, 0.0, 0.0], rot)], [0.08]))
+    assert o.reason == "collision_at_start"
+    assert not o.success
+
+
+def test_box_wider_than_the_opening_never_succeeds(wide_box):
+    poses = [top_down([0.0, 0.0, z]) for z in (0.03, 0.04, 0.05)]
+    outs = sim.evaluate(wide_box, (poses, [0.08] * 3))
+    print([o.reason for o in outs])
+    assert not any(o.success for o in outs)
+
+
+def test_outcomes_are_deterministic(narrow_box):
+    poses = [top_down([0.0, 0.0, 0.04]), top_down([0.005, 0.01, 0.035]), top_down([0.3, 0, 0.04])]
+    grasps = (poses, [0.06, 0.05, 0.06])
+    a = sim.evaluate(narrow_box, grasps)
+    b = sim.evaluate(narrow_box, grasps)
+    strip = lambda o: {k: v for k, v in o.to_dict().items() if k != "wall_time"}  # noqa: E731
+    assert [strip(o) for o in a] == [strip(o) for o in b]
+
+
+def test_outcomes_do_not_depend_on_worker_count(narrow_box):
+    poses = [top_down([0.0, y, 0.04]) for y in np.linspace(-0.05, 0.05, 6)]
+    grasps = (poses, [0.06] * 6)
+    strip = lambda o: {k: v for k, v in o.to_dict().items() if k != "wall_time"}  # noqa: E731
+    a = [strip(o) for o in sim.evaluate(narrow_box, grasps, workers=1)]
+    b = [strip(o) for o in sim.evaluate(narrow_box, grasps, workers=2)]
+    assert a == b
+
+
+def test_bad_inputs_raise_value_error(narrow_box, tmp_path):
+    good = top_down([0.0, 0.0, 0.04])
+    with pytest.raises(ValueError, match="not found"):
+        sim.evaluate(tmp_path / "nope.stl", ([good], [0.06]))
+    nan = good.copy()
+    nan[0, 3] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        sim.evaluate(narrow_box, ([nan], [0.06]))
+    skew = good.copy()
+    skew[:3, :3] *= 1.1
+    with pytest.raises(ValueError, match="orthonormal"):
+        sim.evaluate(narrow_box, ([skew], [0.06]))
+    for w in (-0.01, 0.09):
+        with pytest.raises(ValueError, match="width"):
+            sim.evaluate(narrow_box, ([good], [w]))
+    with pytest.raises(ValueError, match="empty"):
+        sim.evaluate(narrow_box, (np.zeros((0, 4, 4)), np.zeros(0)))
+    with pytest.raises(ValueError, match="unknown parameters"):
+        sim.evaluate(narrow_box, ([good], [0.06]), lift_hieght=0.3)
+
+
+def test_bundled_soup_can_view_completes():
+    from steingrasp.assets import asset_dir
+    from steingrasp.views import View
+
+    view = View.load(asset_dir() / "objects" / "005_tomato_soup_can" / "views" / "yaw000_h0.70")
+    # Centre of the can's top face in the world, from the view's pose and the mesh's extents.
+    mesh = trimesh.load(asset_dir().parent / view.mesh, force="mesh")
+    lo, hi = mesh.bounds
+    top = view.object_pose[:3, :3] @ [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, hi[2]]
+    top = top + view.object_pose[:3, 3]
+    (o,) = sim.evaluate(view, ([top_down(top - [0.0, 0.0, 0.025])], [0.08]))
+    print(o)
+    assert o.reason in REASONS
+    assert o.reason == "success", o
+
+
+def test_render_trial_writes_a_contact_sheet(narrow_box, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    # Offscreen GL is chosen at mujoco's import, so render in a fresh interpreter.
+    code = (
+        "import sys, numpy as np; sys.path.insert(0, sys.argv[3]);"
+        "from test_sim import top_down; from steingrasp.sim.render import render_trial;"
+        "o = render_trial(sys.argv[1], top_down([0, 0, 0.04]), 0.06, sys.argv[2]);"
+        "print(o.reason)"
+    )
+    png = tmp_path / "sheet.png"
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    r = subprocess.run(
+        [sys.executable, "-c", code, narrow_box, str(png), os.path.dirname(__file__)],
+        env=env, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    if r.returncode != 0:
+        pytest.skip(f"no offscreen OpenGL (MUJOCO_GL=egl): {r.stderr.strip()[-200:]}")
+    assert r.stdout.strip().endswith("success")
+    import matplotlib.image
+
+    img = matplotlib.image.imread(png)
+    assert img.shape[0] == 240 and img.shape[1] == 5 * 320
