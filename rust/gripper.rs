@@ -60,6 +60,8 @@ pub struct Preshape {
     pub width: f64,
     /// The inner-surface cloud S at this opening, hand frame.
     pub inner_surface: Vec<Vec3>,
+    /// The `closing_sign` of each inner-surface point: +1 / −1 on the two pads, 0 on the palm.
+    pub inner_sign: Vec<i32>,
     /// Vertices of all solid parts at this opening, hand frame (for the table check).
     pub hull_vertices: Vec<Vec3>,
     /// The solid parts at this opening (parry shapes, hand frame).
@@ -185,15 +187,15 @@ impl Gripper {
         let mut preshapes = Vec::with_capacity(file.preshapes.len());
         for &width in &file.preshapes {
             let shift = |sign: i32| axis * (sign as f64 * (width - file.closed_gap) * 0.5);
-            let inner_surface: Vec<Vec3> = file
+            let (inner_surface, inner_sign): (Vec<Vec3>, Vec<i32>) = file
                 .inner_surface
                 .points
                 .iter()
                 .zip(&file.inner_surface.closing_sign)
                 // Palm points outside the gap would lie under the fingers.
                 .filter(|(p, s)| **s != 0 || Vec3::from(**p).dot(&axis).abs() < width * 0.5)
-                .map(|(p, s)| Vec3::from(*p) + shift(*s))
-                .collect();
+                .map(|(p, s)| (Vec3::from(*p) + shift(*s), *s))
+                .unzip();
             let mut parts = Vec::new();
             let mut hull_vertices = Vec::new();
             for part in &file.parts {
@@ -217,6 +219,7 @@ impl Gripper {
             preshapes.push(Preshape {
                 width,
                 inner_surface,
+                inner_sign,
                 hull_vertices,
                 parts,
                 sdf_padding: file.sdf.padding,

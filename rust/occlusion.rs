@@ -5,7 +5,8 @@
 //! visible shell puts one finger inside the real object. With the viewpoint known, the cloud
 //! becomes a depth map around it (a pinhole image on the plane facing the object); a gripper point
 //! farther from the viewpoint than the surface in its pixel, by more than a tolerance, is in the
-//! occluded volume. Pixels are dilated by one so that gaps between sparse points do not leak.
+//! occluded volume, up to the object's estimated depth (its width across the view): beyond that
+//! the space is free, so fingers may close around the back of the object. Pixels are dilated by one so that gaps between sparse points do not leak.
 
 use crate::error::{CoreError, Result};
 use crate::pose::Vec3;
@@ -22,6 +23,10 @@ pub struct Occlusion {
     depth: Vec<f64>,
     /// Points behind the surface by more than this are occluded, metres.
     pub tolerance: f64,
+    /// Estimated depth of the object behind its observed surface, metres: its width across the
+    /// view (a single view cannot tell more). Space farther behind is free, so a finger may
+    /// reach around the object.
+    pub thickness: f64,
 }
 
 impl Occlusion {
@@ -92,6 +97,10 @@ impl Occlusion {
                 }
             }
         }
+        let mut ranges: Vec<f64> = proj.iter().map(|p| p.2).collect();
+        let mid = ranges.len() / 2;
+        let median_range = *ranges.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+        let thickness = (umax - umin) * median_range;
         Ok(Self {
             viewpoint,
             axis,
@@ -102,11 +111,13 @@ impl Occlusion {
             dims,
             depth,
             tolerance,
+            thickness,
         })
     }
 
-    /// How far `p_world` lies behind the observed surface beyond the tolerance (≤ 0: not
-    /// occluded), and the unit direction in which that depth grows.
+    /// How far `p_world` lies inside the occluded slab (behind the observed surface, less than
+    /// the object's estimated depth) beyond the tolerance (≤ 0: not occluded), and the unit
+    /// direction in which that depth grows.
     #[inline]
     pub fn behind(&self, p_world: &Vec3) -> (f64, Vec3) {
         let d = p_world - self.viewpoint;
@@ -127,7 +138,17 @@ impl Occlusion {
             return (f64::NEG_INFINITY, Vec3::zeros());
         }
         let r = d.norm();
-        (r - surface - self.tolerance, d / r)
+        let behind = r - surface;
+        if behind > self.thickness {
+            // Beyond the object's estimated depth the space is free again.
+            return (f64::NEG_INFINITY, Vec3::zeros());
+        }
+        // Depth to the nearer face of the occluded slab, and the way out through it.
+        if behind < 0.5 * self.thickness {
+            (behind - self.tolerance, d / r)
+        } else {
+            (self.thickness - behind - self.tolerance, -d / r)
+        }
     }
 }
 
@@ -168,6 +189,13 @@ mod tests {
             .collect();
         let occ = Occlusion::new(&pts, Vec3::new(-0.5, 0.0, 0.05), 0.005).unwrap();
         assert!(occ.behind(&Vec3::new(0.02, 0.0, 0.05)).0 > 0.01);
+        // The wall is 10 cm wide, so 10 cm behind it the space is free again.
+        assert!(
+            (occ.thickness - 0.1).abs() < 0.01,
+            "thickness {}",
+            occ.thickness
+        );
+        assert!(occ.behind(&Vec3::new(0.15, 0.0, 0.05)).0 < 0.0);
         assert!(occ.behind(&Vec3::new(-0.02, 0.0, 0.05)).0 < 0.0);
         // Beside the wall is free.
         assert!(occ.behind(&Vec3::new(0.02, 0.2, 0.05)).0 < 0.0);

@@ -66,6 +66,11 @@ pub struct PlanParams {
     /// A grasp holds something only with at least this many cloud points between its pads;
     /// grasps with fewer rank after those with enough.
     pub min_points_in_grasp: usize,
+    /// A pad point this close to the cloud touches it, metres.
+    pub contact_distance: f64,
+    /// A grasp holds only with this many touching points on each pad (0, the default, turns the
+    /// test off: an open preshape holds an object it does not yet touch).
+    pub min_pad_contacts: usize,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -91,6 +96,8 @@ impl Default for PlanParams {
             cycles: 10,
             power: 10.0,
             min_points_in_grasp: 10,
+            contact_distance: 0.005,
+            min_pad_contacts: 0,
             seed: 0,
         }
     }
@@ -136,6 +143,7 @@ impl PlanParams {
             ("object_clearance", self.object_clearance),
             ("table_clearance", self.table_clearance),
             ("power", self.power),
+            ("contact_distance", self.contact_distance),
         ] {
             if !v.is_finite() {
                 return Err(CoreError::invalid(format!(
@@ -175,8 +183,10 @@ pub struct Grasp {
     pub collision_free: bool,
     /// Cloud points inside the closing region between the pads.
     pub points_in_grasp: usize,
-    /// Collision-free with at least `min_points_in_grasp` points between the pads: the grasps
-    /// that rank first.
+    /// Inner-surface points of the +y and −y pad within `contact_distance` of the cloud.
+    pub pad_contacts: (usize, usize),
+    /// Collision-free, at least `min_points_in_grasp` points between the pads and at least
+    /// `min_pad_contacts` on each pad: the grasps that rank first.
     pub holds: bool,
     /// The preshape group the particle was optimised in.
     pub group: usize,
@@ -449,6 +459,20 @@ impl SteinIcp {
     /// points first, then collision-free, then the rest; within a class by matching error, then
     /// by particle index.
     pub fn finish(&self, preshapes: Option<&[usize]>) -> Result<Vec<Grasp>> {
+        self.rank(&self.states, Some(&self.groups), preshapes)
+    }
+
+    /// Scores and ranks arbitrary hand poses on this run's cloud, table and viewpoint, exactly as
+    /// [`Self::finish`] ranks the particles (for baselines and re-ranking).
+    pub fn rank(
+        &self,
+        states: &[State],
+        groups: Option<&[usize]>,
+        preshapes: Option<&[usize]>,
+    ) -> Result<Vec<Grasp>> {
+        if states.iter().any(|s| !s.iter().all(|v| v.is_finite())) {
+            return Err(CoreError::invalid("poses must be finite"));
+        }
         let all: Vec<usize> = (0..self.gripper.preshapes.len()).collect();
         let candidates = preshapes.unwrap_or(&all);
         if candidates.is_empty() {
@@ -458,8 +482,7 @@ impl SteinIcp {
             self.gripper.preshape(k)?;
         }
         let p = &self.params;
-        let mut grasps: Vec<Grasp> = self
-            .states
+        let mut grasps: Vec<Grasp> = states
             .par_iter()
             .enumerate()
             .map(|(i, theta)| {
@@ -512,18 +535,19 @@ impl SteinIcp {
                         table_clearance: table,
                         collision_free: free,
                         points_in_grasp: near.count_in_closing_box(pre),
+                        pad_contacts: if free {
+                            pad_contacts(&self.cloud, pre, theta, p.contact_distance)
+                        } else {
+                            (0, 0)
+                        },
                         holds: false,
-                        group: self.groups[i],
+                        group: groups.map_or(0, |g| g[i]),
                         occluded_depth: occluded,
                     };
                     // Preference: free and holding something, then free, then the rest; within
                     // a class the lowest error (the scan goes by ascending error).
-                    let class = |g: &Grasp| {
-                        (g.collision_free as u8) * 2
-                            + (g.points_in_grasp >= p.min_points_in_grasp) as u8
-                                * g.collision_free as u8
-                    };
-                    let done = class(&g) == 2 + 1;
+                    let class = |g: &Grasp| g.collision_free as u8 + holds(g, p) as u8;
+                    let done = class(&g) == 2;
                     if best.as_ref().is_none_or(|b| class(&g) > class(b)) {
                         best = Some(g);
                     }
@@ -535,7 +559,7 @@ impl SteinIcp {
             })
             .collect();
         for g in grasps.iter_mut() {
-            g.holds = g.collision_free && g.points_in_grasp >= p.min_points_in_grasp;
+            g.holds = holds(g, p);
         }
         let order = |g: &Grasp| (!g.holds, !g.collision_free, g.matching_error);
         grasps.sort_by(|a, b| {
@@ -545,6 +569,33 @@ impl SteinIcp {
         });
         Ok(grasps)
     }
+}
+
+/// Whether a grasp is collision-free with the object seen between and on both of its pads.
+fn holds(g: &Grasp, p: &PlanParams) -> bool {
+    g.collision_free
+        && g.points_in_grasp >= p.min_points_in_grasp
+        && g.pad_contacts.0.min(g.pad_contacts.1) >= p.min_pad_contacts
+}
+
+/// Touching inner-surface points of the +y and −y pads (exact kd-tree distances).
+fn pad_contacts(
+    cloud: &ObjectCloud,
+    pre: &crate::gripper::Preshape,
+    theta: &State,
+    dist: f64,
+) -> (usize, usize) {
+    let mut n = (0, 0);
+    for (s, sign) in pre.inner_surface.iter().zip(&pre.inner_sign) {
+        if *sign != 0 && cloud.nearest(&transform(theta, s)).1 < dist * dist {
+            if *sign > 0 {
+                n.0 += 1;
+            } else {
+                n.1 += 1;
+            }
+        }
+    }
+    n
 }
 
 /// Penalty gradient `∂/∂θ Σ max(0, b + margin)²` of gripper points `s` (hand frame) whose depth

@@ -102,6 +102,19 @@ fn preshape_arg(g: &Gripper, index: i64) -> PyResult<usize> {
     Ok(index as usize)
 }
 
+/// Preshape indices from Python; a negative one is an error.
+fn preshape_list(v: Option<Vec<i64>>) -> crate::Result<Option<Vec<usize>>> {
+    v.map(|v| {
+        v.into_iter()
+            .map(|i| {
+                usize::try_from(i)
+                    .map_err(|_| CoreError::invalid(format!("preshape index {i} is negative")))
+            })
+            .collect()
+    })
+    .transpose()
+}
+
 /// Checks that a float argument is finite (and positive when asked).
 fn finite_arg(v: f64, name: &str, positive: bool) -> PyResult<f64> {
     if !v.is_finite() || (positive && v <= 0.0) {
@@ -204,6 +217,8 @@ fn plan_params(params: Option<&Bound<'_, PyDict>>) -> PyResult<PlanParams> {
             "cycles" => p.cycles = as_u()?,
             "power" => p.power = as_f()?,
             "min_points_in_grasp" => p.min_points_in_grasp = as_u()?,
+            "contact_distance" => p.contact_distance = as_f()?,
+            "min_pad_contacts" => p.min_pad_contacts = as_u()?,
             "seed" => {
                 p.seed = v.extract::<u64>().map_err(|_| {
                     PyValueError::new_err("seed must be a non-negative integer below 2**64")
@@ -380,6 +395,11 @@ fn grasps_to_dict<'py>(py: Python<'py>, grasps: &[Grasp]) -> PyResult<Bound<'py,
     d.set_item("group", int(|g| g.group as i64).into_pyarray(py))?;
     let free: Vec<bool> = grasps.iter().map(|g| g.collision_free).collect();
     d.set_item("collision_free", free.into_pyarray(py))?;
+    let pads = Array2::from_shape_fn((grasps.len(), 2), |(i, k)| {
+        let c = grasps[i].pad_contacts;
+        (if k == 0 { c.0 } else { c.1 }) as i64
+    });
+    d.set_item("pad_contacts", pads.into_pyarray(py))?;
     let holds: Vec<bool> = grasps.iter().map(|g| g.holds).collect();
     d.set_item("holds", holds.into_pyarray(py))?;
     Ok(d)
@@ -502,6 +522,26 @@ impl PySteinIcp {
             .iteration())
     }
 
+    /// Scores and ranks given hand poses `(m, 7)` as `finish` ranks the particles.
+    #[pyo3(signature = (poses, preshapes=None))]
+    fn rank<'py>(
+        &self,
+        py: Python<'py>,
+        poses: Bound<'py, PyAny>,
+        preshapes: Option<Vec<i64>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let states = states_arg(&poses, "poses")?;
+        let inner = self.inner.clone();
+        let grasps = run_detached(py, self.pool.as_deref(), move || {
+            let s = inner
+                .lock()
+                .map_err(|_| CoreError::invalid("planner state is poisoned"))?;
+            let preshapes = preshape_list(preshapes)?;
+            s.rank(&states, None, preshapes.as_deref())
+        })?;
+        grasps_to_dict(py, &grasps)
+    }
+
     /// Scores every particle at the given preshapes (all when None) and ranks them.
     #[pyo3(signature = (preshapes=None))]
     fn finish<'py>(
@@ -514,18 +554,7 @@ impl PySteinIcp {
             let s = inner
                 .lock()
                 .map_err(|_| CoreError::invalid("planner state is poisoned"))?;
-            let preshapes: Option<Vec<usize>> = match preshapes {
-                None => None,
-                Some(v) => Some(
-                    v.into_iter()
-                        .map(|i| {
-                            usize::try_from(i).map_err(|_| {
-                                CoreError::invalid(format!("preshape index {i} is negative"))
-                            })
-                        })
-                        .collect::<crate::Result<_>>()?,
-                ),
-            };
+            let preshapes = preshape_list(preshapes)?;
             s.finish(preshapes.as_deref())
         })?;
         grasps_to_dict(py, &grasps)

@@ -55,15 +55,31 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=3, help="AS-ICP plans per view")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("out/sim_validation.json"))
+    parser.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="planner parameter, e.g. centroid_weight=5 (repeatable)",
+    )
     args = parser.parse_args()
     views = ycb_views(args.ycb) if args.ycb else bundled_views()
+    params = {
+        k: float(v) if "." in v or "e" in v else int(v)
+        for k, v in (item.split("=", 1) for item in args.param)
+    }
     rows = []
     t0 = time.perf_counter()
     for i, (name, view) in enumerate(views):
         naive = sim.evaluate(view, top_down(view.points, view.table_z))[0]
         plans = [
             steingrasp.plan(
-                view.points, table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], seed=s, top=1
+                view.points,
+                table_z=view.table_z,
+                viewpoint=view.camera_pose[:3, 3],
+                seed=s,
+                top=1,
+                **params,
             )
             for s in range(args.seeds)
         ]
@@ -86,7 +102,9 @@ def main() -> int:
     elapsed = time.perf_counter() - t0
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(
-        json.dumps({"seeds": args.seeds, "elapsed_s": elapsed, "rows": rows}, indent=1)
+        json.dumps(
+            {"seeds": args.seeds, "params": params, "elapsed_s": elapsed, "rows": rows}, indent=1
+        )
     )
     print_tables(rows)
     print(f"{len(rows)} views in {elapsed:.0f} s; wrote {args.out}")

@@ -67,10 +67,12 @@ class SteinIcp:
     def particle_preshapes(self) -> list[int]: ...
     @property
     def iteration(self) -> int: ...
+    def rank(self, poses: _F64, preshapes: list[int] | None = None) -> dict[str, np.ndarray]:
+        """Scores and ranks given poses ``(m, 7)`` exactly as :meth:`finish` ranks particles."""
     def finish(self, preshapes: list[int] | None = None) -> dict[str, np.ndarray]:
         """Ranked grasps: ``poses (m, 7)``, ``preshape``, ``width``, ``matching_error``,
         ``object_clearance``, ``table_clearance``, ``occluded_depth``, ``points_in_grasp``,
-        ``group``, ``collision_free``."""
+        ``pad_contacts (m, 2)``, ``group``, ``collision_free``, ``holds``."""
 
 def plan_as_icp(
     cloud: _F64,
