@@ -115,15 +115,13 @@ impl Occlusion {
         })
     }
 
-    /// How far `p_world` lies inside the occluded slab (behind the observed surface, less than
-    /// the object's estimated depth) beyond the tolerance (≤ 0: not occluded), and the unit
-    /// direction in which that depth grows.
-    #[inline]
-    pub fn behind(&self, p_world: &Vec3) -> (f64, Vec3) {
+    /// How far `p_world` lies behind the observed surface in its pixel (negative in front), or
+    /// `None` where the view saw nothing.
+    pub fn depth_behind_surface(&self, p_world: &Vec3) -> Option<f64> {
         let d = p_world - self.viewpoint;
         let along = d.dot(&self.axis);
         if along <= 1e-6 {
-            return (f64::NEG_INFINITY, Vec3::zeros());
+            return None;
         }
         let (u, v) = (d.dot(&self.right) / along, d.dot(&self.up) / along);
         let (fi, fj) = (
@@ -131,14 +129,22 @@ impl Occlusion {
             (v - self.origin.1) / self.pixel,
         );
         if fi < 0.0 || fj < 0.0 || fi >= self.dims.0 as f64 || fj >= self.dims.1 as f64 {
-            return (f64::NEG_INFINITY, Vec3::zeros());
+            return None;
         }
         let surface = self.depth[fi as usize + self.dims.0 * fj as usize];
-        if !surface.is_finite() {
+        surface.is_finite().then(|| d.norm() - surface)
+    }
+
+    /// How far `p_world` lies inside the occluded slab (behind the observed surface, less than
+    /// the object's estimated depth) beyond the tolerance (≤ 0: not occluded), and the unit
+    /// direction in which that depth grows.
+    #[inline]
+    pub fn behind(&self, p_world: &Vec3) -> (f64, Vec3) {
+        let Some(behind) = self.depth_behind_surface(p_world) else {
             return (f64::NEG_INFINITY, Vec3::zeros());
-        }
+        };
+        let d = p_world - self.viewpoint;
         let r = d.norm();
-        let behind = r - surface;
         if behind > self.thickness {
             // Beyond the object's estimated depth the space is free again.
             return (f64::NEG_INFINITY, Vec3::zeros());

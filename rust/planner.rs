@@ -66,6 +66,9 @@ pub struct PlanParams {
     /// A grasp holds something only with at least this many cloud points between its pads;
     /// grasps with fewer rank after those with enough.
     pub min_points_in_grasp: usize,
+    /// With a viewpoint, a grasp holds only if its TCP lies at least this far behind the observed
+    /// surface (inside the object, not grazing its front), metres.
+    pub min_tcp_depth: f64,
     /// A pad point this close to the cloud touches it, metres.
     pub contact_distance: f64,
     /// A grasp holds only with this many touching points on each pad (0, the default, turns the
@@ -96,6 +99,7 @@ impl Default for PlanParams {
             cycles: 10,
             power: 10.0,
             min_points_in_grasp: 10,
+            min_tcp_depth: 0.01,
             contact_distance: 0.005,
             min_pad_contacts: 0,
             seed: 0,
@@ -144,6 +148,7 @@ impl PlanParams {
             ("table_clearance", self.table_clearance),
             ("power", self.power),
             ("contact_distance", self.contact_distance),
+            ("min_tcp_depth", self.min_tcp_depth),
         ] {
             if !v.is_finite() {
                 return Err(CoreError::invalid(format!(
@@ -183,6 +188,9 @@ pub struct Grasp {
     pub collision_free: bool,
     /// Cloud points inside the closing region between the pads.
     pub points_in_grasp: usize,
+    /// How far the TCP lies behind the observed surface seen from the viewpoint, metres
+    /// (negative: in front of it; NaN without a viewpoint or where the view saw nothing).
+    pub tcp_depth: f64,
     /// Inner-surface points of the +y and −y pad within `contact_distance` of the cloud.
     pub pad_contacts: (usize, usize),
     /// Collision-free, at least `min_points_in_grasp` points between the pads and at least
@@ -535,6 +543,13 @@ impl SteinIcp {
                         table_clearance: table,
                         collision_free: free,
                         points_in_grasp: near.count_in_closing_box(pre),
+                        tcp_depth: self
+                            .occlusion
+                            .as_ref()
+                            .and_then(|o| {
+                                o.depth_behind_surface(&transform(theta, &self.gripper.tcp))
+                            })
+                            .unwrap_or(f64::NAN),
                         pad_contacts: if free {
                             pad_contacts(&self.cloud, pre, theta, p.contact_distance)
                         } else {
@@ -576,6 +591,8 @@ fn holds(g: &Grasp, p: &PlanParams) -> bool {
     g.collision_free
         && g.points_in_grasp >= p.min_points_in_grasp
         && g.pad_contacts.0.min(g.pad_contacts.1) >= p.min_pad_contacts
+        // NaN (no viewpoint, or nothing seen along the TCP's ray) passes.
+        && !(g.tcp_depth < p.min_tcp_depth)
 }
 
 /// Touching inner-surface points of the +y and −y pads (exact kd-tree distances).

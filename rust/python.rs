@@ -218,6 +218,7 @@ fn plan_params(params: Option<&Bound<'_, PyDict>>) -> PyResult<PlanParams> {
             "power" => p.power = as_f()?,
             "min_points_in_grasp" => p.min_points_in_grasp = as_u()?,
             "contact_distance" => p.contact_distance = as_f()?,
+            "min_tcp_depth" => p.min_tcp_depth = as_f()?,
             "min_pad_contacts" => p.min_pad_contacts = as_u()?,
             "seed" => {
                 p.seed = v.extract::<u64>().map_err(|_| {
@@ -388,6 +389,7 @@ fn grasps_to_dict<'py>(py: Python<'py>, grasps: &[Grasp]) -> PyResult<Bound<'py,
         "occluded_depth",
         float(|g| g.occluded_depth).into_pyarray(py),
     )?;
+    d.set_item("tcp_depth", float(|g| g.tcp_depth).into_pyarray(py))?;
     d.set_item(
         "points_in_grasp",
         int(|g| g.points_in_grasp as i64).into_pyarray(py),
