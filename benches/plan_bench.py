@@ -157,7 +157,7 @@ def bench_steps(
 
     Both start from the same particles (the core's initial draw); after two warm-up steps each,
     steps are timed in alternating blocks of back-to-back steps (core block, reference block,
-    ...), so that a change of machine load hits both alike.
+    ...), each after one untimed step, so that a change of machine load hits both alike.
 
     Parameters
     ----------
@@ -207,12 +207,16 @@ def bench_steps(
         # Blocks of back-to-back steps, alternating core and reference blocks: a planner runs
         # its steps back to back (rayon's workers stay awake), and alternating the blocks
         # still spreads any change of machine load over both.
+        # Each block starts with one untimed step, so both are timed in their steady state
+        # (rayon's workers park while numpy runs; a planner keeps them busy).
         block = max(1, reps // 4)
         while len(core_s) < reps:
+            core.step()
             for _ in range(block):
                 t0 = time.perf_counter()
                 core.step()
                 core_s.append(time.perf_counter() - t0)
+            ref.step()
             for _ in range(block):
                 t0 = time.perf_counter()
                 ref.step()

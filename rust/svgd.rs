@@ -69,13 +69,25 @@ impl Kernel {
     /// projection, so the symmetric form `−∇_{q_i} k` is used, which pushes `q_i` away from `q_j`.
     #[inline]
     pub fn eval(&self, theta_j: &State, theta_i: &State) -> (f64, State) {
+        let qd = qdot(&quaternion(theta_j), &quaternion(theta_i));
+        let k = self.value_with(theta_j, theta_i, qd);
+        (k, self.repulsion(theta_j, theta_i, k, qd))
+    }
+
+    /// `k(θ_j, θ_i)` given `q_j·q_i`.
+    #[inline]
+    pub fn value_with(&self, theta_j: &State, theta_i: &State, qd: f64) -> f64 {
         let mut dt2 = 0.0;
         for a in 0..3 {
             let d = theta_j[a] - theta_i[a];
             dt2 += d * d;
         }
-        let qd = qdot(&quaternion(theta_j), &quaternion(theta_i));
-        let k = (-dt2 / (2.0 * self.sigma_t * self.sigma_t) - (1.0 - qd * qd) / self.h_q).exp();
+        (-dt2 / (2.0 * self.sigma_t * self.sigma_t) - (1.0 - qd * qd) / self.h_q).exp()
+    }
+
+    /// The repulsion on θ_i (see [`Self::eval`]) given the kernel value `k` and `q_j·q_i`.
+    #[inline]
+    pub fn repulsion(&self, theta_j: &State, theta_i: &State, k: f64, qd: f64) -> State {
         let mut g = [0.0; 7];
         for a in 0..3 {
             g[a] = -k * (theta_j[a] - theta_i[a]) / (self.sigma_t * self.sigma_t);
@@ -83,7 +95,7 @@ impl Kernel {
         for a in 0..4 {
             g[3 + a] = -k * 2.0 * qd * (theta_j[3 + a] - qd * theta_i[3 + a]) / self.h_q;
         }
-        (k, g)
+        g
     }
 }
 
@@ -105,23 +117,62 @@ pub fn direction(
     kernels: &[Kernel],
     gamma: f64,
 ) -> Vec<State> {
+    // Members of each group, so a row only visits its own group.
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); kernels.len()];
+    for (i, &g) in groups.iter().enumerate() {
+        members[g].push(i);
+    }
+    // k and q_i·q_j per pair, computed once for both orders: the kernel is symmetric and the
+    // repulsion needs only (k, q_i·q_j) and the two states.
+    let pair_tables: Vec<Vec<(f64, f64)>> = members
+        .par_iter()
+        .zip(kernels.par_iter())
+        .map(|(m, kernel)| {
+            let n = m.len();
+            let rows: Vec<Vec<(f64, f64)>> = (0..n)
+                .into_par_iter()
+                .map(|a| {
+                    (a..n)
+                        .map(|b| {
+                            let (ta, tb) = (&particles[m[a]], &particles[m[b]]);
+                            let qd = qdot(&quaternion(ta), &quaternion(tb));
+                            (kernel.value_with(ta, tb, qd), qd)
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut table = vec![(0.0, 0.0); n * n];
+            for (a, row) in rows.into_iter().enumerate() {
+                for (off, v) in row.into_iter().enumerate() {
+                    table[a * n + a + off] = v;
+                    table[(a + off) * n + a] = v;
+                }
+            }
+            table
+        })
+        .collect();
+    // Position of each particle within its group.
+    let mut slot = vec![0usize; particles.len()];
+    for m in &members {
+        for (k, &i) in m.iter().enumerate() {
+            slot[i] = k;
+        }
+    }
     (0..particles.len())
         .into_par_iter()
         .map(|i| {
-            let kernel = &kernels[groups[i]];
+            let g = groups[i];
+            let (m, kernel, table) = (&members[g], &kernels[g], &pair_tables[g]);
+            let n = m.len();
             let mut phi = [0.0; 7];
-            let mut count = 0usize;
-            for j in 0..particles.len() {
-                if groups[j] != groups[i] {
-                    continue;
-                }
-                count += 1;
-                let (k, gk) = kernel.eval(&particles[j], &particles[i]);
+            for (b, &j) in m.iter().enumerate() {
+                let (k, qd) = table[slot[i] * n + b];
+                let gk = kernel.repulsion(&particles[j], &particles[i], k, qd);
                 for a in 0..7 {
                     phi[a] += gamma * k * scores[j][a] + gk[a];
                 }
             }
-            let inv = 1.0 / count.max(1) as f64;
+            let inv = 1.0 / n.max(1) as f64;
             for v in phi.iter_mut() {
                 *v *= inv;
             }
