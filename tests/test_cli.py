@@ -134,3 +134,34 @@ def test_views_writes_eight_views(tmp_path):
 def test_views_missing_mesh(tmp_path):
     line = assert_one_line_error(cli("views", tmp_path / "none.stl", "-o", tmp_path / "v"))
     assert "none.stl" in line
+
+
+def test_evaluate_runs_the_planned_grasps(planned, tmp_path):
+    grasps_json = planned[1] / "g.json"
+    scene = CLOUD.parent  # the view the fixture planned on
+    out_json = tmp_path / "outcomes.json"
+    out = cli(
+        "evaluate",
+        "--grasps",
+        str(grasps_json),
+        "--scene",
+        str(scene),
+        "--top",
+        "2",
+        "-o",
+        str(out_json),
+        "-q",
+    )
+    assert out.returncode == 0, out.stderr
+    outcomes = json.loads(out_json.read_text())["outcomes"]
+    from steingrasp.sim import REASONS
+
+    assert len(outcomes) == 2 and all(o["reason"] in REASONS for o in outcomes)
+    assert "held the object" in out.stdout
+
+
+def test_evaluate_bad_scene_is_one_line(planned):
+    grasps_json = planned[1] / "g.json"
+    out = cli("evaluate", "--grasps", str(grasps_json), "--scene", "/nonexistent/mesh.stl")
+    assert out.returncode != 0
+    assert_one_line_error(out)

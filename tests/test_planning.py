@@ -223,3 +223,31 @@ def test_impossible_approach_limit_does_not_hang():
     )
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=4)
     assert out.returncode == 0, out.stderr
+
+
+def test_rank_scores_given_poses_like_finish():
+    """``SteinIcp.rank`` on the particles' own states agrees with ``finish``."""
+    from steingrasp import _core
+    from steingrasp.assets import example_cloud
+    from steingrasp.grippers import load_gripper
+    from steingrasp.views import View
+
+    view = View.load(example_cloud("025_mug", "yaw180_h0.10").parent)
+    run = _core.SteinIcp(
+        view.points,
+        load_gripper(),
+        [0, 6],
+        view.table_z,
+        None,
+        {"particles": 4, "iterations": 5, "seed": 3},
+        None,
+        list(view.camera_pose[:3, 3]),
+    )
+    run.run()
+    done = run.finish()
+    again = run.rank(run.states)
+    np.testing.assert_allclose(np.sort(done["matching_error"]), np.sort(again["matching_error"]))
+    assert done["holds"].sum() == again["holds"].sum()
+    assert len(again["width"]) == 8
+    with pytest.raises(ValueError, match="poses"):
+        run.rank(np.full((1, 7), np.nan))
