@@ -14,7 +14,6 @@ pub struct ObjectCloud {
     // Immutable (balanced, built once): about twice as fast to query as kiddo's mutable tree.
     tree: ImmutableKdTree<f64, u32, 3, 32>,
     centroid: Vec3,
-    lowest_z: f64,
 }
 
 impl ObjectCloud {
@@ -28,23 +27,16 @@ impl ObjectCloud {
             return Err(CoreError::invalid("cloud: more than 2^32 points"));
         }
         let tree = ImmutableKdTree::new_from_slice(points_world);
-        let mut sum = Vec3::zeros();
-        let mut lowest_z = f64::INFINITY;
         let points: Vec<Vec3> = points_world
             .iter()
             .map(|p| Vec3::new(p[0], p[1], p[2]))
             .collect();
-        for p in &points {
-            sum += p;
-            lowest_z = lowest_z.min(p.z);
-        }
-        let centroid = sum / points.len() as f64;
+        let centroid = points.iter().sum::<Vec3>() / points.len() as f64;
         Ok(Self {
             points,
             grid: None,
             tree,
             centroid,
-            lowest_z,
         })
     }
 
@@ -92,11 +84,6 @@ impl ObjectCloud {
     /// The mean of the points.
     pub fn centroid(&self) -> Vec3 {
         self.centroid
-    }
-
-    /// The lowest z of the points (the default table height).
-    pub fn lowest_z(&self) -> f64 {
-        self.lowest_z
     }
 
     /// The nearest cloud point to `query_world` and its squared distance.

@@ -336,11 +336,6 @@ impl SteinIcp {
         self.iteration
     }
 
-    /// The planner's parameters.
-    pub fn params(&self) -> &PlanParams {
-        &self.params
-    }
-
     /// The gradient of the potential U (matching, centroid pull, collision) of every particle on
     /// fresh mini-batches; `∇log p = −∇U`.
     fn potential_gradients(&mut self) -> Vec<State> {

@@ -134,16 +134,6 @@ impl SdfGrid {
             ) * self.resolution
     }
 
-    /// The radius of a sphere around the grid centre that contains the whole grid.
-    pub fn bounding_radius(&self) -> f64 {
-        (self.upper() - self.origin).norm() * 0.5
-    }
-
-    /// The centre of the grid, hand frame.
-    pub fn center(&self) -> Vec3 {
-        (self.upper() + self.origin) * 0.5
-    }
-
     #[inline]
     fn at(&self, i: usize, j: usize, k: usize) -> f64 {
         self.values[i + self.dims[0] * (j + self.dims[1] * k)] as f64
