@@ -6,6 +6,9 @@ pub enum CoreError {
     /// An argument is malformed: wrong shape, non-finite values, out-of-range parameter.
     #[error("{0}")]
     InvalidInput(String),
+    /// The core's own state is unusable (e.g. a planner poisoned by an earlier panic).
+    #[error("{0}")]
+    Internal(String),
     /// A file could not be read or written.
     #[error("{path}: {message}")]
     Io { path: String, message: String },

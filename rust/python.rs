@@ -34,6 +34,7 @@ impl From<CoreError> for PyErr {
                 PyFileNotFoundError::new_err(e.to_string())
             }
             CoreError::Io { .. } => PyOSError::new_err(e.to_string()),
+            CoreError::Internal(_) => PyRuntimeError::new_err(e.to_string()),
         }
     }
 }
@@ -418,6 +419,32 @@ struct PySteinIcp {
     pool: Option<Arc<rayon::ThreadPool>>,
 }
 
+const POISONED: &str = "planner state is unusable after an earlier internal error; build a new one";
+
+impl PySteinIcp {
+    /// Runs `f` on the planner state without the GIL, in this run's thread pool.
+    fn with_state<T: Send>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&mut SteinIcp) -> crate::Result<T> + Send,
+    ) -> PyResult<T> {
+        let inner = self.inner.clone();
+        run_detached(py, self.pool.as_deref(), move || {
+            let mut s = inner
+                .lock()
+                .map_err(|_| CoreError::Internal(POISONED.into()))?;
+            f(&mut s)
+        })
+    }
+
+    /// The planner state, for quick reads under the GIL.
+    fn state(&self) -> PyResult<std::sync::MutexGuard<'_, SteinIcp>> {
+        self.inner
+            .lock()
+            .map_err(|_| PyRuntimeError::new_err(POISONED))
+    }
+}
+
 #[pymethods]
 impl PySteinIcp {
     #[new]
@@ -475,53 +502,29 @@ impl PySteinIcp {
                 )
             }
         };
-        let inner = self.inner.clone();
-        run_detached(py, self.pool.as_deref(), move || {
-            let mut s = inner
-                .lock()
-                .map_err(|_| CoreError::invalid("planner state is poisoned by an earlier error"))?;
-            s.step(extra.as_deref())
-        })
+        self.with_state(py, move |s| s.step(extra.as_deref()))
     }
 
     /// Runs the remaining iterations.
     fn run(&self, py: Python<'_>) -> PyResult<()> {
-        let inner = self.inner.clone();
-        run_detached(py, self.pool.as_deref(), move || {
-            inner
-                .lock()
-                .map_err(|_| CoreError::invalid("planner state is poisoned"))?
-                .run()
-        })
+        self.with_state(py, |s| s.run())
     }
 
     /// The particle states `(J, 7)`, `(t, q)`.
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let s = self
-            .inner
-            .lock()
-            .map_err(|_| PyRuntimeError::new_err("planner state is poisoned"))?;
-        Ok(states_to_array(s.states()).into_pyarray(py))
+        Ok(states_to_array(self.state()?.states()).into_pyarray(py))
     }
 
     /// The preshape index each particle is optimised with, `(J,)`.
     #[getter]
     fn particle_preshapes(&self) -> PyResult<Vec<usize>> {
-        Ok(self
-            .inner
-            .lock()
-            .map_err(|_| PyRuntimeError::new_err("planner state is poisoned"))?
-            .particle_preshapes())
+        Ok(self.state()?.particle_preshapes())
     }
 
     #[getter]
     fn iteration(&self) -> PyResult<usize> {
-        Ok(self
-            .inner
-            .lock()
-            .map_err(|_| PyRuntimeError::new_err("planner state is poisoned"))?
-            .iteration())
+        Ok(self.state()?.iteration())
     }
 
     /// Scores and ranks given hand poses `(m, 7)` as `finish` ranks the particles.
@@ -533,13 +536,8 @@ impl PySteinIcp {
         preshapes: Option<Vec<i64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let states = states_arg(&poses, "poses")?;
-        let inner = self.inner.clone();
-        let grasps = run_detached(py, self.pool.as_deref(), move || {
-            let s = inner
-                .lock()
-                .map_err(|_| CoreError::invalid("planner state is poisoned"))?;
-            let preshapes = preshape_list(preshapes)?;
-            s.rank(&states, None, preshapes.as_deref())
+        let grasps = self.with_state(py, move |s| {
+            s.rank(&states, None, preshape_list(preshapes)?.as_deref())
         })?;
         grasps_to_dict(py, &grasps)
     }
@@ -551,14 +549,8 @@ impl PySteinIcp {
         py: Python<'py>,
         preshapes: Option<Vec<i64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let inner = self.inner.clone();
-        let grasps = run_detached(py, self.pool.as_deref(), move || {
-            let s = inner
-                .lock()
-                .map_err(|_| CoreError::invalid("planner state is poisoned"))?;
-            let preshapes = preshape_list(preshapes)?;
-            s.finish(preshapes.as_deref())
-        })?;
+        let grasps =
+            self.with_state(py, move |s| s.finish(preshape_list(preshapes)?.as_deref()))?;
         grasps_to_dict(py, &grasps)
     }
 }
