@@ -5,8 +5,13 @@
 //! visible shell puts one finger inside the real object. With the viewpoint known, the cloud
 //! becomes a depth map around it (a pinhole image on the plane facing the object); a gripper point
 //! farther from the viewpoint than the surface in its pixel, by more than a tolerance, is in the
-//! occluded volume, up to the object's estimated depth (its width across the view): beyond that
-//! the space is free, so fingers may close around the back of the object. Pixels are dilated by one so that gaps between sparse points do not leak.
+//! occluded volume, up to the object's estimated back surface: the front surface mirrored about a
+//! plane through the object's estimated centre, facing the camera (the symmetry assumption of
+//! single-view shape completion, Bohg et al., "Mind the gap", ICRA 2011). Beyond it the space is
+//! free, so fingers may close around the back of the object; near the silhouette the estimated
+//! object is thin, as a round object is. A morphological closing
+//! of the depth image fills the gaps between sparse points without growing the silhouette, so a
+//! finger may pass just beside the object's outline.
 
 use crate::error::{CoreError, Result};
 use crate::pose::Vec3;
@@ -23,10 +28,9 @@ pub struct Occlusion {
     depth: Vec<f64>,
     /// Points behind the surface by more than this are occluded, metres.
     pub tolerance: f64,
-    /// Estimated depth of the object behind its observed surface, metres: its width across the
-    /// view (a single view cannot tell more). Space farther behind is free, so a finger may
-    /// reach around the object.
-    pub thickness: f64,
+    /// Distance from the viewpoint, along the view axis, of the mirror plane (through the
+    /// object's estimated centre, normal to the view axis), metres.
+    pub mirror_depth: f64,
 }
 
 impl Occlusion {
@@ -84,23 +88,24 @@ impl Occlusion {
                 "viewpoint: the cloud spans too wide an angle for a depth map",
             ));
         }
-        let mut depth = vec![f64::INFINITY; dims.0 * dims.1];
+        let mut splat = vec![f64::INFINITY; dims.0 * dims.1];
         for (u, v, r) in &proj {
             let (i, j) = (
                 ((u - origin.0) / pixel) as usize,
                 ((v - origin.1) / pixel) as usize,
             );
-            for jj in j.saturating_sub(1)..=(j + 1).min(dims.1 - 1) {
-                for ii in i.saturating_sub(1)..=(i + 1).min(dims.0 - 1) {
-                    let cell = &mut depth[ii + dims.0 * jj];
-                    *cell = cell.min(*r);
-                }
-            }
+            let cell = &mut splat[i + dims.0 * j];
+            *cell = cell.min(*r);
         }
+        let depth = close_holes(&splat, dims);
         let mut ranges: Vec<f64> = proj.iter().map(|p| p.2).collect();
         let mid = ranges.len() / 2;
         let median_range = *ranges.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
-        let thickness = (umax - umin) * median_range;
+        // The centroid of a visible front lies in front of the centre: for a round cross-section
+        // of half-width r, 2r/π ≈ 0.64 r in front; move back by 0.5 r (a little less, for flat
+        // faces), as steingrasp.planning.estimate_center does.
+        let half_width = 0.5 * (umax - umin) * median_range;
+        let mirror_depth = (centroid - viewpoint).dot(&axis) + 0.5 * half_width;
         Ok(Self {
             viewpoint,
             axis,
@@ -111,13 +116,28 @@ impl Occlusion {
             dims,
             depth,
             tolerance,
-            thickness,
+            mirror_depth,
         })
     }
 
     /// How far `p_world` lies behind the observed surface in its pixel (negative in front), or
     /// `None` where the view saw nothing.
     pub fn depth_behind_surface(&self, p_world: &Vec3) -> Option<f64> {
+        self.surface_along_ray(p_world)
+            .map(|(r, front, _)| r - front)
+    }
+
+    /// Estimated thickness of the object along the ray through `p_world`: from the observed
+    /// surface to its mirror image behind the mirror plane (0 where the surface lies beyond the
+    /// plane), or `None` where the view saw nothing.
+    pub fn thickness_along_ray(&self, p_world: &Vec3) -> Option<f64> {
+        self.surface_along_ray(p_world)
+            .map(|(_, front, plane)| (2.0 * (plane - front)).max(0.0))
+    }
+
+    /// `(range of p, range of the observed surface, range of the mirror plane)` along the ray
+    /// from the viewpoint through `p_world`, or `None` outside the observed image.
+    fn surface_along_ray(&self, p_world: &Vec3) -> Option<(f64, f64, f64)> {
         let d = p_world - self.viewpoint;
         let along = d.dot(&self.axis);
         if along <= 1e-6 {
@@ -131,31 +151,68 @@ impl Occlusion {
         if fi < 0.0 || fj < 0.0 || fi >= self.dims.0 as f64 || fj >= self.dims.1 as f64 {
             return None;
         }
-        let surface = self.depth[fi as usize + self.dims.0 * fj as usize];
-        surface.is_finite().then(|| d.norm() - surface)
+        let front = self.depth[fi as usize + self.dims.0 * fj as usize];
+        let r = d.norm();
+        // The ray meets the mirror plane at range mirror_depth / cos(angle to the axis).
+        let plane = self.mirror_depth * r / along;
+        front.is_finite().then_some((r, front, plane))
     }
 
-    /// How far `p_world` lies inside the occluded slab (behind the observed surface, less than
-    /// the object's estimated depth) beyond the tolerance (≤ 0: not occluded), and the unit
+    /// How far `p_world` lies inside the estimated occluded object (behind the observed surface,
+    /// in front of its mirror image) beyond the tolerance (≤ 0: not occluded), and the unit
     /// direction in which that depth grows.
     #[inline]
     pub fn behind(&self, p_world: &Vec3) -> (f64, Vec3) {
-        let Some(behind) = self.depth_behind_surface(p_world) else {
+        let Some((r, front, plane)) = self.surface_along_ray(p_world) else {
             return (f64::NEG_INFINITY, Vec3::zeros());
         };
-        let d = p_world - self.viewpoint;
-        let r = d.norm();
-        if behind > self.thickness {
-            // Beyond the object's estimated depth the space is free again.
+        let behind = r - front;
+        let thickness = (2.0 * (plane - front)).max(0.0);
+        if behind > thickness {
+            // Beyond the object's estimated back surface the space is free again.
             return (f64::NEG_INFINITY, Vec3::zeros());
         }
+        let dir = (p_world - self.viewpoint) / r;
         // Depth to the nearer face of the occluded slab, and the way out through it.
-        if behind < 0.5 * self.thickness {
-            (behind - self.tolerance, d / r)
+        if behind < 0.5 * thickness {
+            (behind - self.tolerance, dir)
         } else {
-            (self.thickness - behind - self.tolerance, -d / r)
+            (thickness - behind - self.tolerance, -dir)
         }
     }
+}
+
+/// Morphological closing of a depth image (`INFINITY` = empty): a 3×3 dilation (nearest depth
+/// of the neighbourhood) fills one-pixel gaps, then a 3×3 erosion of the filled mask removes the
+/// ring the dilation added around the silhouette.
+fn close_holes(splat: &[f64], dims: (usize, usize)) -> Vec<f64> {
+    let (w, h) = dims;
+    let neighbours = |i: usize, j: usize| {
+        (j.saturating_sub(1)..=(j + 1).min(h - 1)).flat_map(move |jj| {
+            (i.saturating_sub(1)..=(i + 1).min(w - 1)).map(move |ii| ii + w * jj)
+        })
+    };
+    let mut dilated = vec![f64::INFINITY; w * h];
+    for j in 0..h {
+        for i in 0..w {
+            dilated[i + w * j] = neighbours(i, j)
+                .map(|k| splat[k])
+                .fold(f64::INFINITY, f64::min);
+        }
+    }
+    let mut closed = vec![f64::INFINITY; w * h];
+    for j in 0..h {
+        for i in 0..w {
+            let k = i + w * j;
+            // Observed pixels keep their own depth; filled ones need a filled neighbourhood.
+            if splat[k].is_finite() {
+                closed[k] = splat[k];
+            } else if neighbours(i, j).all(|n| dilated[n].is_finite()) {
+                closed[k] = dilated[k];
+            }
+        }
+    }
+    closed
 }
 
 /// Median angular distance (in the image plane) from a sample of points to their nearest other
@@ -195,16 +252,43 @@ mod tests {
             .collect();
         let occ = Occlusion::new(&pts, Vec3::new(-0.5, 0.0, 0.05), 0.005).unwrap();
         assert!(occ.behind(&Vec3::new(0.02, 0.0, 0.05)).0 > 0.01);
-        // The wall is 10 cm wide, so 10 cm behind it the space is free again.
-        assert!(
-            (occ.thickness - 0.1).abs() < 0.01,
-            "thickness {}",
-            occ.thickness
-        );
+        // The wall is 10 cm wide: its centre is estimated 2.5 cm behind it, so the mirrored back
+        // lies 5 cm behind it.
+        let t = occ.thickness_along_ray(&Vec3::new(0.0, 0.0, 0.05)).unwrap();
+        assert!((t - 0.05).abs() < 0.005, "thickness {t}");
+        assert!(occ.behind(&Vec3::new(0.04, 0.0, 0.05)).0 > 0.0);
+        assert!(occ.behind(&Vec3::new(0.06, 0.0, 0.05)).0 < 0.0);
         assert!(occ.behind(&Vec3::new(0.15, 0.0, 0.05)).0 < 0.0);
         assert!(occ.behind(&Vec3::new(-0.02, 0.0, 0.05)).0 < 0.0);
-        // Beside the wall is free.
+        // Beside the wall is free, also just past its edge (y = 0.0475): the hole filling
+        // does not grow the silhouette.
         assert!(occ.behind(&Vec3::new(0.02, 0.2, 0.05)).0 < 0.0);
+        assert!(occ.behind(&Vec3::new(0.02, 0.056, 0.05)).0 < 0.0);
+        assert!(occ.behind(&Vec3::new(0.02, 0.045, 0.05)).0 > 0.01);
         assert!(Occlusion::new(&pts, Vec3::new(0.5, 0.0, 0.05), 0.005).is_ok());
+    }
+
+    #[test]
+    fn a_round_front_is_thin_near_its_silhouette() {
+        // The visible half of a cylinder of radius 3 cm about the z axis, seen from x = −0.5.
+        let r = 0.03;
+        let pts: Vec<Vec3> = (0..60)
+            .flat_map(|i| {
+                let a = std::f64::consts::PI * (0.5 + i as f64 / 59.0);
+                (0..30).map(move |j| Vec3::new(r * a.cos(), r * a.sin(), j as f64 * 0.003))
+            })
+            .collect();
+        let occ = Occlusion::new(&pts, Vec3::new(-0.5, 0.0, 0.045), 0.005).unwrap();
+        let middle = occ
+            .thickness_along_ray(&Vec3::new(0.0, 0.0, 0.045))
+            .unwrap();
+        let edge = occ
+            .thickness_along_ray(&Vec3::new(0.0, 0.028, 0.045))
+            .unwrap();
+        assert!(middle > 0.04 && middle < 0.07, "middle {middle}");
+        assert!(edge < 0.02, "edge {edge}");
+        // The centre of the cylinder is inside the estimated object, a point beside it is not.
+        assert!(occ.behind(&Vec3::new(0.0, 0.0, 0.045)).0 > 0.01);
+        assert!(occ.behind(&Vec3::new(0.0, 0.036, 0.045)).0 < 0.0);
     }
 }
