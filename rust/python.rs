@@ -395,6 +395,7 @@ fn grasps_to_dict<'py>(py: Python<'py>, grasps: &[Grasp]) -> PyResult<Bound<'py,
         "points_in_grasp",
         int(|g| g.points_in_grasp as i64).into_pyarray(py),
     )?;
+    d.set_item("fill", float(|g| g.fill).into_pyarray(py))?;
     d.set_item("group", int(|g| g.group as i64).into_pyarray(py))?;
     let free: Vec<bool> = grasps.iter().map(|g| g.collision_free).collect();
     d.set_item("collision_free", free.into_pyarray(py))?;
@@ -448,7 +449,7 @@ impl PySteinIcp {
 #[pymethods]
 impl PySteinIcp {
     #[new]
-    #[pyo3(signature = (cloud, gripper, preshapes, table_z=None, centroid=None, params=None, threads=None, viewpoint=None, occlusion_tolerance=0.005))]
+    #[pyo3(signature = (cloud, gripper, preshapes, table_z=None, centroid=None, params=None, threads=None, viewpoint=None, occlusion_tolerance=0.01))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,

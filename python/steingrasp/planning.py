@@ -26,6 +26,12 @@ DEFAULT_PARTICLES = 32
 DEFAULT_ITERATIONS = 100
 DEFAULT_CUTOFF = 0.02
 DEFAULT_LENGTH_SCALE = 0.01
+#: TCP-to-centre pull when a viewpoint is given (the core's default of 1 applies otherwise). On a
+#: single view the matching term alone settles the pads on the visible front, a pinch that closes
+#: on air; pulling the TCP to the centre estimated behind that surface keeps the object between
+#: the pads. Measured on 8 bundled views (one seed, every particle lift-and-shaken): 8 % of the
+#: particles hold at weight 1, 14 % at 20; the top grasp held on 4 of 8 views at both.
+VIEW_CENTROID_WEIGHT = 20.0
 
 
 def prepare_cloud(cloud, max_points: int = DEFAULT_MAX_POINTS, seed: int = 0) -> np.ndarray:
@@ -112,7 +118,7 @@ def plan(
     threads: int | None = None,
     progress: bool = False,
     viewpoint=None,
-    occlusion_tolerance: float = 0.005,
+    occlusion_tolerance: float = 0.01,
     **params,
 ) -> GraspSet:
     """Plans grasps on a partial point cloud.
@@ -153,7 +159,8 @@ def plan(
         Depth behind the observed surface that a gripper point may reach, metres.
     **params
         Further planner parameters (see ``steingrasp._core.SteinIcp``), e.g. ``cutoff``,
-        ``batch``, ``learning_rate``, ``bandwidth_t``, ``collision_margin``.
+        ``batch``, ``learning_rate``, ``bandwidth_t``, ``collision_margin``,
+        ``centroid_weight`` (:data:`VIEW_CENTROID_WEIGHT` when a viewpoint is given).
 
     Returns
     -------
@@ -184,6 +191,7 @@ def plan(
         viewpoint = _point3(viewpoint, "viewpoint")
         if centroid is None:
             centroid = estimate_center(pts, viewpoint).tolist()
+        params.setdefault("centroid_weight", VIEW_CENTROID_WEIGHT)
     model = load_gripper(gripper)
     t1 = time.perf_counter()
     core_params = {"particles": int(particles), "iterations": int(iterations), "seed": int(seed)}
