@@ -82,6 +82,32 @@ def test_grasp_through_the_object_collides_at_start(narrow_box):
     assert not o.success
 
 
+def test_hand_pressing_into_the_table_is_pushed_on_approach(narrow_box):
+    # In empty air, TCP 2 cm below the table top: the approach drives the fingertips into it.
+    (o,) = sim.evaluate(narrow_box, ([top_down([0.3, 0.0, -0.02])], [0.06]))
+    assert o.reason == "pushed_on_approach", o
+    assert o.table_force > 10.0
+    # The same grasp 2 cm above the table never touches it.
+    (o,) = sim.evaluate(narrow_box, ([top_down([0.3, 0.0, 0.02])], [0.06]))
+    assert o.reason == "missed" and o.table_force == 0.0, o
+
+
+def test_ycb_objects_weigh_their_measured_mass(narrow_box):
+    from steingrasp.assets import asset_dir
+    from steingrasp.sim.masses import YCB_MASSES
+    from steingrasp.sim.scene import DENSITY, build_scene
+
+    mug = asset_dir() / "objects" / "025_mug" / "mesh.stl"
+    model, h = build_scene(mug, np.eye(4))
+    assert model.body_mass[h.object_body] == pytest.approx(YCB_MASSES["025_mug"])
+    model, h = build_scene(narrow_box, np.eye(4))  # not a YCB object: the default density
+    assert model.body_mass[h.object_body] == pytest.approx(DENSITY * 0.05 * 0.12 * 0.06, rel=0.01)
+    model, h = build_scene(mug, np.eye(4), density=1000.0)  # an explicit density wins
+    assert model.body_mass[h.object_body] == pytest.approx(1000.0 * 0.000134648, rel=0.02)
+    with pytest.raises(ValueError, match="density"):
+        build_scene(mug, np.eye(4), density=-1.0)
+
+
 def test_box_wider_than_the_opening_never_succeeds(wide_box):
     poses = [top_down([0.0, 0.0, z]) for z in (0.03, 0.04, 0.05)]
     outs = sim.evaluate(wide_box, (poses, [0.08] * 3))

@@ -35,11 +35,13 @@ MAX_WIDTH = 0.08
 class TrialParams:
     """Parameters of a trial (times in s, lengths in m, angles in degrees).
 
+    ``docs/evaluator.md`` sets each one beside the values of VGN, OMG-Planner and GraspDataGen.
+
     Attributes
     ----------
     pregrasp_offset : float
-        Start this far back along the approach axis (hand −z): 5 cm, DESIGN.md (not
-        checked here against GraspDataGen / OMG-Planner's own standoffs).
+        Start this far back along the approach axis (hand −z): 5 cm, DESIGN.md; VGN uses
+        5 cm too, OMG-Planner 8 cm.
     open_margin : float
         Fingers start open to ``min(width + open_margin, 0.08)``: chosen here (1 cm).
     start_penetration : float
@@ -50,7 +52,12 @@ class TrialParams:
     approach_time : float
         Mocap moves from the pre-grasp to the grasp pose: chosen here (0.3 s).
     push_tolerance : float
-        Object displacement on approach above this is ``pushed_on_approach``: chosen here.
+        Object displacement on approach above this is ``pushed_on_approach``: chosen here
+        (VGN aborts the approach on any contact instead).
+    max_table_force : float
+        A hand–table contact force above this during the approach is ``pushed_on_approach``
+        too (the hand would have been stopped by the table): chosen here (10 N, below the
+        Franka's default collision-reflex thresholds). VGN aborts the approach on any contact.
     close_time, close_hold : float
         The finger target ramps to 0 over ``close_time``, then holds ``close_hold``:
         chosen here (0.2 s + 0.15 s; not matched to the real hand's closing speed).
@@ -66,7 +73,8 @@ class TrialParams:
         a world-z shift (±``shake_shift``), a wrist rotation about the approach axis and
         one about the hand y axis (±``shake_angle``). Translations plus wrist rotations
         follow DESIGN.md ("as in public lift-and-shake protocols"); the amplitudes
-        (3 cm, 20°), the axes and the timing are chosen here, not copied from a protocol.
+        (3 cm, 20°), the axes and the timing are chosen here: VGN and OMG-Planner do not shake,
+        GraspDataGen tugs with forces of m g instead, ACRONYM's shake is not public.
     hold_time : float
         Wait after the shake before the final check: chosen here.
     max_drift : float
@@ -82,6 +90,7 @@ class TrialParams:
     approach_time: float = 0.3
     approach_hold: float = 0.05
     push_tolerance: float = 0.02
+    max_table_force: float = 10.0
     close_time: float = 0.2
     close_hold: float = 0.15
     min_gap: float = 0.002
@@ -109,6 +118,9 @@ class Outcome:
         ``reason == "success"``.
     approach_displacement : float
         Object displacement during the approach, m (NaN if not reached).
+    table_force : float
+        Largest normal force between the hand and the table during the approach, N (NaN if
+        not reached).
     finger_gap : float
         Distance between the fingers after closing (sum of both joints), m.
     lift_height : float
@@ -124,6 +136,7 @@ class Outcome:
     reason: str
     success: bool
     approach_displacement: float = float("nan")
+    table_force: float = float("nan")
     finger_gap: float = float("nan")
     lift_height: float = float("nan")
     object_hand_distance: float = float("nan")
@@ -157,14 +170,20 @@ class _Trial:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, h: Handles):
         self.m, self.d, self.h = model, data, h
         self.obj_geoms = set(np.flatnonzero(model.geom_bodyid == h.object_body).tolist())
+        self.hand_bodies = {int(b) for b in (h.hand_body, h.left_finger, h.right_finger)}
+        self.max_table_force = 0.0
+        self._force = np.zeros(6)
 
     def set_mocap(self, pose: np.ndarray) -> None:
         """Moves the mocap body to a (4, 4) hand pose, world frame."""
         self.d.mocap_pos[self.h.mocap_id] = pose[:3, 3]
         mujoco.mju_mat2Quat(self.d.mocap_quat[self.h.mocap_id], pose[:3, :3].ravel())
 
-    def run(self, duration: float, pose_at=None, ctrl_at=None) -> None:
-        """Steps for ``duration`` s; ``pose_at(s)`` / ``ctrl_at(s)`` with s in [0, 1]."""
+    def run(self, duration: float, pose_at=None, ctrl_at=None, watch_table=False) -> None:
+        """Steps for ``duration`` s; ``pose_at(s)`` / ``ctrl_at(s)`` with s in [0, 1].
+
+        With ``watch_table``, :attr:`max_table_force` keeps the largest hand–table force.
+        """
         n = max(1, int(round(duration / self.m.opt.timestep)))
         for i in range(n):
             s = (i + 1) / n
@@ -173,6 +192,21 @@ class _Trial:
             if ctrl_at is not None:
                 self.d.ctrl[self.h.actuator] = ctrl_at(s)
             mujoco.mj_step(self.m, self.d)
+            if watch_table:
+                self.max_table_force = max(self.max_table_force, self.hand_table_force())
+
+    def hand_table_force(self) -> float:
+        """Total normal force between the hand's bodies and the table now, N."""
+        total = 0.0
+        for i, c in enumerate(self.d.contact[: self.d.ncon]):
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if self.h.table_geom not in (g1, g2):
+                continue
+            other = g2 if g1 == self.h.table_geom else g1
+            if int(self.m.geom_bodyid[other]) in self.hand_bodies:
+                mujoco.mj_contactForce(self.m, self.d, i, self._force)
+                total += abs(self._force[0])
+        return total
 
     def contacts(self, min_depth: float = 0.0) -> set[tuple[int, int]]:
         """Body pairs (sorted ids) in contact deeper than ``min_depth`` (m)."""
@@ -266,7 +300,7 @@ def run_trial(
     mujoco.mj_forward(m, d)
     note = on_phase or (lambda name: None)
     note("start")
-    hand = set(int(b) for b in (h.hand_body, h.left_finger, h.right_finger))
+    hand = tr.hand_bodies
     for b1, b2 in tr.contacts(p.start_penetration):
         if (b1 in hand) != (b2 in hand):  # hand vs object or table
             return done("collision_at_start")
@@ -280,12 +314,13 @@ def run_trial(
         x[:3, 3] = pre[:3, 3] + _smooth(s) * (grasp[:3, 3] - pre[:3, 3])
         return x
 
-    tr.run(p.approach_time, pose_at=approach_at)
-    tr.run(p.approach_hold)
+    tr.run(p.approach_time, pose_at=approach_at, watch_table=True)
+    tr.run(p.approach_hold, watch_table=True)
     note("approach")
     disp = float(np.linalg.norm(tr.obj_com() - com0))
-    if disp > p.push_tolerance:
-        return done("pushed_on_approach", approach_displacement=disp)
+    table_force = tr.max_table_force
+    if disp > p.push_tolerance or table_force > p.max_table_force:
+        return done("pushed_on_approach", approach_displacement=disp, table_force=table_force)
 
     # Close.
     tr.run(p.close_time, ctrl_at=lambda s: q_open * (1.0 - s))
@@ -293,7 +328,7 @@ def run_trial(
     note("close")
     gap = tr.gap()
     if gap < p.min_gap or not tr.both_fingers_touch():
-        return done("missed", approach_displacement=disp, finger_gap=gap)
+        return done("missed", approach_displacement=disp, table_force=table_force, finger_gap=gap)
 
     # Lift.
     com1 = tr.obj_com()
@@ -307,7 +342,7 @@ def run_trial(
     tr.run(p.lift_hold)
     note("lift")
     rise = float(tr.obj_com()[2] - com1[2])
-    kw = dict(approach_displacement=disp, finger_gap=gap, lift_height=rise)
+    kw = dict(approach_displacement=disp, table_force=table_force, finger_gap=gap, lift_height=rise)
     if rise < p.min_lift or not tr.both_fingers_touch():
         return done("slipped_on_lift", **kw)
 

@@ -16,9 +16,11 @@ import numpy as np
 
 from ..assets import asset_dir
 from .collision import collision_pieces
+from .masses import known_mass
 
-#: Object density, kg/m³: chosen here (about that of wood or a light plastic part; YCB objects
-#: range widely); the bundled meshes carry no masses.
+#: Object density, kg/m³, for meshes without a measured mass (see :mod:`.masses`): chosen here,
+#: about that of wood or a light plastic part. OMG-Planner gives every object 0.5 kg and
+#: GraspDataGen 1 kg; a density at least scales with size.
 DENSITY = 500.0
 #: Sliding friction coefficient of every contact (DESIGN.md "Friction 1.0 by default").
 FRICTION = 1.0
@@ -114,7 +116,7 @@ def build_scene(
     mesh_path: str | Path,
     object_pose: np.ndarray,
     table_z: float = 0.0,
-    density: float = DENSITY,
+    density: float | None = None,
     friction: float = FRICTION,
     grip_force: float = GRIP_FORCE,
 ) -> tuple[mujoco.MjModel, Handles]:
@@ -129,8 +131,9 @@ def build_scene(
         Mesh frame to world.
     table_z : float
         Height of the table plane, world frame, metres.
-    density : float
-        Object density, kg/m³ (:data:`DENSITY`).
+    density : float, optional
+        Object density, kg/m³. By default a YCB object gets its measured mass
+        (:func:`~steingrasp.sim.masses.known_mass`) and any other mesh :data:`DENSITY`.
     friction : float
         Sliding friction of every geom (:data:`FRICTION`); MuJoCo takes the max of a pair.
     grip_force : float
@@ -169,6 +172,12 @@ def build_scene(
     )
 
     # The object: a free body in the mesh frame, colliding through its convex pieces.
+    if density is None:
+        measured = known_mass(mesh_path)
+        volume, _, _ = object_inertia(mesh_path, pieces, 1.0)
+        density = DENSITY if measured is None else measured / volume
+    elif not (np.isfinite(density) and density > 0):
+        raise ValueError(f"density must be a positive number of kg/m³, got {density}")
     mass, com, inertia = object_inertia(mesh_path, pieces, density)
     obj = world.add_body(
         name="object", pos=object_pose[:3, 3], quat=mat_to_quat(object_pose[:3, :3])
