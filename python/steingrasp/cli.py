@@ -154,6 +154,83 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _object_meshes(spec: str) -> dict[str, Path]:
+    """``{id: mesh}`` for ``train``, ``unseen``, ``all`` (both) or a comma-separated id list."""
+    from .objects import load_split, ycb_mesh
+
+    split = load_split()
+    named = {"train": split["train"], "unseen": split["unseen"]}
+    named["all"] = sorted(split["train"] + split["unseen"])
+    ids = named.get(spec) or [s.strip() for s in spec.split(",") if s.strip()]
+    return {i: ycb_mesh(i) for i in ids}
+
+
+def _cmd_data_generate(args: argparse.Namespace) -> int:
+    from .data import generate, groups_for
+
+    groups = groups_for(_object_meshes(args.objects))
+    if args.limit:
+        groups = groups[: args.limit]
+    params = {"particles": args.particles, "iterations": args.iterations}
+    if not args.quiet:
+        print(f"{len(groups)} groups -> {args.out} ({args.executor}, {args.workers} workers)")
+    result = generate(
+        groups, args.out, params, seed=args.seed, workers=args.workers,
+        executor=args.executor, progress=not args.quiet,
+    )  # fmt: skip
+    if not args.quiet:
+        print(
+            f"done {len(result['done'])}, already there {len(result['skipped'])}, "
+            f"failed {len(result['failed'])} in {result['elapsed_s']:.0f} s"
+        )
+    for name, err in result["failed"].items():
+        print(f"steingrasp: group {name} failed: {err}", file=sys.stderr)
+    return 1 if result["failed"] else 0
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    import json
+
+    from .data import load_shards
+    from .ebm import save_model
+    from .ebm.train import TrainConfig, train
+    from .grippers import load_gripper
+
+    shards = load_shards(args.data)
+    gripper = load_gripper(args.gripper)
+    cfg = TrainConfig(
+        variant=args.variant, epochs=args.epochs, batch=args.batch, lr=args.lr,
+        weight_decay=args.weight_decay, seed=args.seed,
+    )  # fmt: skip
+    if not args.quiet:
+        print(f"{len(shards)} groups from {args.data}; variant {cfg.variant}, {cfg.epochs} epochs")
+    result = train(shards, gripper, cfg, progress=not args.quiet)
+    config = {"gripper": gripper.name, "data": str(args.data), **result.summary}
+    path = save_model(args.out, result.ebm.model, result.ebm.gripper_points.numpy(),
+                      result.ebm.widths, config)  # fmt: skip
+    history = Path(args.out).with_suffix(".history.json")
+    history.write_text(json.dumps(result.history, indent=1) + "\n")
+    final = result.summary["final"]
+    print(
+        f"wrote {path} ({result.summary['train_time_s']:.0f} s); validation AUROC "
+        f"{final.get('val_auroc', float('nan')):.3f}, ranking accuracy "
+        f"{final.get('val_ranking_accuracy', float('nan')):.3f}"
+    )
+    return 0
+
+
+def _cmd_landscape(args: argparse.Namespace) -> int:
+    from .ebm import load_model
+    from .ebm.landscape import render_landscape
+    from .io import load_cloud
+
+    ebm = load_model(args.model)
+    cloud = load_cloud(args.cloud)
+    path = render_landscape(ebm, cloud, args.output, resolution=args.resolution)
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``steingrasp``."""
     p = argparse.ArgumentParser(
@@ -223,6 +300,44 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--render", metavar="PNG", help="contact sheet of the first grasp's trial")
     ev.add_argument("-q", "--quiet", action="store_true")
     ev.set_defaults(func=_cmd_evaluate)
+
+    data = sub.add_parser("data", help="grasp datasets")
+    dsub = data.add_subparsers(dest="data_command", required=True)
+    gen = dsub.add_parser("generate", help="AS-ICP candidates per group, labelled in MuJoCo")
+    gen.add_argument(
+        "--objects", default="train", help="train, unseen, all, or comma-separated YCB ids"
+    )
+    gen.add_argument("--out", type=Path, default=Path("data/ycb"), help="dataset folder")
+    gen.add_argument("--workers", type=int, default=1, help="parallel groups (local executor)")
+    gen.add_argument("--executor", choices=("local", "ray"), default="local")
+    gen.add_argument("--particles", type=int, default=32, help="particles per preshape")
+    gen.add_argument("--iterations", type=int, default=100)
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--limit", type=int, default=0, help="only the first N groups (0: all)")
+    gen.add_argument("-q", "--quiet", action="store_true")
+    gen.set_defaults(func=_cmd_data_generate)
+
+    tr = sub.add_parser("train", help="train the energy-based model on a dataset")
+    tr.add_argument("--data", type=Path, default=Path("data/ycb_train"), help="dataset folder")
+    tr.add_argument("--out", type=Path, default=Path("out/model.safetensors"))
+    tr.add_argument("--variant", choices=("raw", "balanced", "localized", "group"), default="group")
+    tr.add_argument("--epochs", type=int, default=25)
+    tr.add_argument("--batch", type=int, default=64)
+    tr.add_argument("--lr", type=float, default=1e-3)
+    tr.add_argument("--weight-decay", type=float, default=1e-5)
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--gripper", default="franka_panda")
+    tr.add_argument("-q", "--quiet", action="store_true")
+    tr.set_defaults(func=_cmd_train)
+
+    ebm = sub.add_parser("ebm", help="energy-based model tools")
+    esub = ebm.add_subparsers(dest="ebm_command", required=True)
+    ls = esub.add_parser("landscape", help="PNG of the energy over top-down grasp positions")
+    ls.add_argument("cloud", help="object cloud file")
+    ls.add_argument("-o", "--output", default="out/landscape.png")
+    ls.add_argument("--model", default="ycb_group", help="bundled model name or .safetensors")
+    ls.add_argument("--resolution", type=int, default=41)
+    ls.set_defaults(func=_cmd_landscape)
     return p
 
 

@@ -1,0 +1,249 @@
+"""Dataset generation: AS-ICP candidates per group, each labelled by a lift-and-shake trial.
+
+One task per group renders the view, plans with AS-ICP from that view (every particle of every
+preshape is kept, not only the best), runs every candidate in MuJoCo and writes the group's shard.
+Finished shards are skipped, so an interrupted run resumes where it stopped. Tasks run in a local
+process pool (``executor="local"``) or on a Ray cluster (``executor="ray"``; ``RAY_ADDRESS``
+selects the cluster, a local one is started otherwise).
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..views import DEFAULT_CAMERA_HEIGHTS, DEFAULT_YAWS_DEG
+from .shards import load_shard, write_shard
+
+
+@dataclass(frozen=True)
+class Group:
+    """One object seen from one view.
+
+    Attributes
+    ----------
+    object : str
+        Object id, e.g. ``"025_mug"``.
+    mesh : str
+        Path of its mesh.
+    yaw_deg, camera_height : float
+        The view (object yaw on the table, camera height above it, metres).
+    index : int
+        The view's index among the object's views; seeds the depth noise.
+    """
+
+    object: str
+    mesh: str
+    yaw_deg: float
+    camera_height: float
+    index: int
+
+    @property
+    def name(self) -> str:
+        """The shard's file stem, e.g. ``025_mug__yaw090_h0.70``."""
+        return f"{self.object}__yaw{int(round(self.yaw_deg)) % 360:03d}_h{self.camera_height:.2f}"
+
+
+def groups_for(objects: dict[str, str | Path]) -> list[Group]:
+    """The 8 groups (4 yaws × 2 camera heights) of each object ``{id: mesh path}``."""
+    out = []
+    for name, mesh in objects.items():
+        views = [(y, h) for y in DEFAULT_YAWS_DEG for h in DEFAULT_CAMERA_HEIGHTS]
+        out += [Group(name, str(mesh), float(y), float(h), i) for i, (y, h) in enumerate(views)]
+    return out
+
+
+def _versions() -> dict:
+    """Versions of what made a shard."""
+    import mujoco
+
+    from .. import __version__
+
+    return {
+        "steingrasp": __version__,
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
+
+
+def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: int = 0) -> str:
+    """Plans and labels one group and writes its shard; returns the shard path.
+
+    Parameters
+    ----------
+    group : Group
+    out_dir : path
+        The dataset folder.
+    plan_params : dict
+        Keyword arguments of :func:`steingrasp.plan` (``particles``, ``iterations``, ...).
+    seed : int
+        Planner seed.
+    """
+    from .. import plan, sim
+    from ..planning import prepare_cloud
+    from ..views import render_views
+
+    path = Path(out_dir) / f"{group.name}.npz"
+    t0 = time.perf_counter()
+    (view,) = render_views(group.mesh, [group.yaw_deg], [group.camera_height], seed=group.index)
+    cam = view.camera_pose[:3, 3]
+    grasps = plan(
+        view.points, table_z=view.table_z, viewpoint=cam, seed=seed, threads=1, **plan_params
+    )
+    t1 = time.perf_counter()
+    outcomes = sim.evaluate(view, grasps, workers=1)
+    t2 = time.perf_counter()
+    reasons = np.array([sim.REASONS.index(o.reason) for o in outcomes], dtype=np.int8)
+    arrays = {
+        "cloud": prepare_cloud(view.points).astype(np.float32),
+        "object_pose": view.object_pose,
+        "camera_pose": view.camera_pose,
+        "table_z": np.float64(view.table_z),
+        "poses": grasps.poses,
+        "widths": grasps.widths,
+        "matching_errors": grasps.matching_errors,
+        "collision_free": grasps.collision_free,
+        "labels": np.array([o.success for o in outcomes], dtype=bool),
+        "reasons": reasons,
+        "seed": np.int64(seed),
+    }
+    meta = {
+        "group": asdict(group),
+        "reasons": list(sim.REASONS),
+        "plan_params": plan_params,
+        "versions": _versions(),
+        "timing_s": {"plan": t1 - t0, "evaluate": t2 - t1},
+        "mesh_sha256": view.mesh_sha256,
+    }
+    write_shard(path, arrays, meta)
+    return str(path)
+
+
+def _is_done(path: Path) -> bool:
+    """Whether a finished, readable shard exists at ``path``."""
+    if not path.is_file():
+        return False
+    try:
+        load_shard(path)
+    except ValueError:
+        return False
+    return True
+
+
+def generate(
+    groups: list[Group],
+    out_dir: str | Path,
+    plan_params: dict | None = None,
+    seed: int = 0,
+    workers: int = 1,
+    executor: str = "local",
+    progress: bool = True,
+) -> dict:
+    """Generates the shards of ``groups`` that are not finished yet.
+
+    Parameters
+    ----------
+    groups : list of Group
+    out_dir : path
+        The dataset folder (created).
+    plan_params : dict, optional
+        Keyword arguments of :func:`steingrasp.plan`.
+    seed : int
+        Planner seed of every group.
+    workers : int
+        Parallel tasks (local processes; Ray decides its own placement).
+    executor : ``"local"`` or ``"ray"``
+    progress : bool
+        Show a progress bar with an ETA.
+
+    Returns
+    -------
+    dict
+        ``{"done": [...], "skipped": [...], "failed": {name: error}, "elapsed_s": float}``.
+    """
+    if executor not in ("local", "ray"):
+        raise ValueError(f"executor must be 'local' or 'ray', got {executor!r}")
+    if int(workers) < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    params = dict(plan_params or {})
+    todo = [g for g in groups if not _is_done(out / f"{g.name}.npz")]
+    skipped = [g.name for g in groups if g not in todo]
+    (out / "generation.json").write_text(
+        json.dumps({"plan_params": params, "seed": seed, "groups": len(groups)}, indent=1)
+    )
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(todo), desc="groups", unit="group", smoothing=0.1)
+    t0 = time.perf_counter()
+    done, failed = [], {}
+
+    def record(name: str, result=None, error=None) -> None:
+        if error is None:
+            done.append(name)
+        else:
+            failed[name] = f"{type(error).__name__}: {error}"
+        if bar is not None:
+            bar.update()
+
+    if executor == "ray":
+        _run_ray(todo, out, params, seed, record)
+    elif workers == 1:
+        for g in todo:
+            try:
+                record(g.name, generate_group(g, out, params, seed))
+            except Exception as e:  # one bad group must not lose the others
+                record(g.name, error=e)
+    else:
+        import multiprocessing as mp
+
+        with ProcessPoolExecutor(int(workers), mp_context=mp.get_context("spawn")) as ex:
+            futures = {ex.submit(generate_group, g, out, params, seed): g for g in todo}
+            for f in as_completed(futures):
+                g = futures[f]
+                try:
+                    record(g.name, f.result())
+                except Exception as e:
+                    record(g.name, error=e)
+    if bar is not None:
+        bar.close()
+    return {
+        "done": sorted(done),
+        "skipped": skipped,
+        "failed": failed,
+        "elapsed_s": time.perf_counter() - t0,
+    }
+
+
+def _run_ray(todo: list[Group], out: Path, params: dict, seed: int, record) -> None:
+    """Runs the groups as Ray tasks (``pip install 'ray>=2.9'``)."""
+    try:
+        import ray
+    except ModuleNotFoundError as e:
+        raise ModuleNotFoundError("executor='ray' needs Ray: pip install 'ray>=2.9,<3'") from e
+    started = not ray.is_initialized()
+    if started:
+        ray.init(ignore_reinit_error=True, log_to_driver=False)
+    try:
+        task = ray.remote(num_cpus=1)(generate_group)
+        pending = {task.remote(g, str(out), params, seed): g for g in todo}
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            g = pending.pop(ready[0])
+            try:
+                record(g.name, ray.get(ready[0]))
+            except Exception as e:
+                record(g.name, error=e)
+    finally:
+        if started:
+            ray.shutdown()

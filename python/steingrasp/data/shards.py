@@ -1,0 +1,82 @@
+"""One ``.npz`` shard per group: the cloud, every AS-ICP candidate grasp and its label.
+
+Arrays of a shard (``n`` points, ``m`` grasps):
+
+========================  ===============  =====================================================
+``cloud``                 (n, 3) float32   observed points, world frame (+z up), metres, as
+                                           prepared for planning (voxel-downsampled)
+``object_pose``           (4, 4) float64   mesh frame to world
+``camera_pose``           (4, 4) float64   camera to world (OpenCV frame)
+``table_z``               () float64       table height, metres
+``poses``                 (m, 4, 4) f64    hand-frame grasp poses, world frame (+z approach)
+``widths``                (m,) float64     opening of the preshape each grasp was ranked at, m
+``matching_errors``       (m,) float64     AS-ICP matching error (dimensionless)
+``collision_free``        (m,) bool        the planner's collision flag
+``labels``                (m,) bool        lift-and-shake success
+``reasons``               (m,) int8        index into ``REASONS`` (steingrasp.sim.REASONS)
+``seed``                  () int64         planner seed
+``meta``                  () str           JSON: object, view, versions, timing, parameters
+========================  ===============  =====================================================
+
+No pickles: shards load with ``allow_pickle=False``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+#: Format tag stored in every shard's ``meta``.
+SHARD_FORMAT = "steingrasp.shard/1"
+_ARRAYS = (
+    "cloud", "object_pose", "camera_pose", "table_z", "poses", "widths", "matching_errors",
+    "collision_free", "labels", "reasons", "seed", "meta",
+)  # fmt: skip
+
+
+def write_shard(path: Path, arrays: dict, meta: dict) -> Path:
+    """Writes a shard atomically (a temporary file renamed into place), so an interrupted run
+    never leaves a half-written shard that looks finished."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as f:
+        header = np.array(json.dumps({"format": SHARD_FORMAT, **meta}))
+        np.savez_compressed(f, meta=header, **arrays)
+    os.replace(tmp, path)
+    return path
+
+
+def load_shard(path) -> dict:
+    """A shard's arrays as a dict, ``meta`` parsed; ValueError if it is not a readable shard."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            d = {k: z[k] for k in z.files}
+        missing = [k for k in _ARRAYS if k not in d]
+        if missing:
+            raise ValueError(f"missing arrays {missing}")
+        d["meta"] = json.loads(str(d["meta"]))
+        if d["meta"].get("format") != SHARD_FORMAT:
+            raise ValueError(f"format {d['meta'].get('format')!r}, expected {SHARD_FORMAT!r}")
+        m = len(d["poses"])
+        for k in ("widths", "matching_errors", "collision_free", "labels", "reasons"):
+            if d[k].shape != (m,):
+                raise ValueError(f"{k} has shape {d[k].shape}, expected ({m},)")
+    except (OSError, ValueError, KeyError, EOFError) as e:
+        raise ValueError(f"{path}: not a readable steingrasp shard ({e})") from e
+    except Exception as e:  # zipfile.BadZipFile and friends from a corrupted file
+        kind = type(e).__name__
+        raise ValueError(f"{path}: not a readable steingrasp shard ({kind}: {e})") from e
+    return d
+
+
+def load_shards(folder) -> list[dict]:
+    """Every shard (``*.npz``) of a dataset folder, sorted by file name."""
+    paths = sorted(Path(folder).glob("*.npz"))
+    if not paths:
+        raise ValueError(f"{folder}: no shards (*.npz) found")
+    return [load_shard(p) for p in paths]

@@ -1,0 +1,180 @@
+"""PointNet energy model over (object cloud, gripper cloud transformed by the grasp pose).
+
+Frames: both clouds are expressed relative to the object cloud's centroid (world axes, metres),
+so the energy does not depend on where the object stands. Poses are ``(t, q)``: the hand frame's
+origin ``t`` (3,) and unit quaternion ``q = (w, x, y, z)`` (4,), world frame, as in the core.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+#: Points of the object cloud fed to the encoder (a seeded subset, with repeats if fewer).
+OBJECT_POINTS = 256
+#: Points of the gripper cloud per preshape (a fixed subset of inner-surface and hull points).
+GRIPPER_POINTS = 64
+#: Width of each encoder's output feature (DESIGN.md: 64).
+FEATURE = 64
+
+
+class PointNetEncoder(nn.Module):
+    """Five kernel-1 convolutions with batch norm and ReLU, global max pool, then a linear
+    layer with layer norm and ReLU: ``(B, N, 3) -> (B, FEATURE)``."""
+
+    def __init__(self, channels=(64, 64, 64, 128, 256), feature: int = FEATURE):
+        super().__init__()
+        layers, c_in = [], 3
+        for c in channels:
+            layers += [nn.Conv1d(c_in, c, 1), nn.BatchNorm1d(c), nn.ReLU()]
+            c_in = c
+        self.conv = nn.Sequential(*layers)
+        self.head = nn.Sequential(nn.Linear(c_in, feature), nn.LayerNorm(feature), nn.ReLU())
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
+        return self.head(self.conv(points.transpose(1, 2)).amax(dim=2))
+
+
+class EnergyModel(nn.Module):
+    """Object and gripper encoders and the energy MLP (three linear layers with batch norm and
+    ReLU, then a linear output)."""
+
+    def __init__(self, hidden: int = 256):
+        super().__init__()
+        self.object_encoder = PointNetEncoder()
+        self.gripper_encoder = PointNetEncoder()
+        dims = [2 * FEATURE, hidden, hidden, hidden // 2]
+        layers = []
+        for a, b in zip(dims[:-1], dims[1:], strict=True):
+            layers += [nn.Linear(a, b), nn.BatchNorm1d(b), nn.ReLU()]
+        self.mlp = nn.Sequential(*layers, nn.Linear(dims[-1], 1))
+
+    def energy_from_features(self, obj_feat: torch.Tensor, grip_pts: torch.Tensor) -> torch.Tensor:
+        """Energies ``(B,)`` from object features ``(B, FEATURE)`` and gripper clouds
+        ``(B, GRIPPER_POINTS, 3)`` (object-centred)."""
+        g = self.gripper_encoder(grip_pts)
+        return self.mlp(torch.cat([obj_feat, g], dim=1)).squeeze(1)
+
+
+def quat_to_matrix(q: torch.Tensor) -> torch.Tensor:
+    """Rotation matrices ``(B, 3, 3)`` of quaternions ``(B, 4)`` (w, x, y, z), normalised here
+    so that gradients stay tangent-friendly for unnormalised inputs."""
+    q = q / q.norm(dim=1, keepdim=True).clamp_min(1e-12)
+    w, x, y, z = q.unbind(1)
+    return torch.stack(
+        [
+            1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+            2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+            2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+        ],
+        dim=1,
+    ).reshape(-1, 3, 3)  # fmt: skip
+
+
+def gripper_local_points(gripper, count: int = GRIPPER_POINTS, seed: int = 0) -> np.ndarray:
+    """``(P, count, 3)`` hand-frame points per preshape: half from the pads' inner surface, half
+    from the hull, a fixed seeded subset (the same for every call)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(len(gripper.widths)):
+        inner = np.asarray(gripper.inner_surface(k))
+        hull = np.asarray(gripper.hull_vertices(k))
+        a = inner[rng.choice(len(inner), count // 2, replace=len(inner) < count // 2)]
+        b = hull[rng.choice(len(hull), count - count // 2, replace=len(hull) < count - count // 2)]
+        out.append(np.concatenate([a, b]))
+    return np.stack(out)
+
+
+def object_subset(cloud: np.ndarray, count: int = OBJECT_POINTS, seed: int = 0) -> np.ndarray:
+    """A seeded subset of ``count`` points of a cloud ``(n, 3)`` (with repeats if n < count)."""
+    rng = np.random.default_rng(seed)
+    idx = rng.choice(len(cloud), count, replace=len(cloud) < count)
+    return np.asarray(cloud, dtype=np.float32)[idx]
+
+
+class GraspEBM:
+    """A trained :class:`EnergyModel` with the gripper's point sets: the user-facing energy.
+
+    Parameters
+    ----------
+    model : EnergyModel
+    gripper_points : (P, GRIPPER_POINTS, 3) float
+        Hand-frame points of each preshape (:func:`gripper_local_points`).
+    widths : (P,) float
+        Opening of each preshape, metres.
+    config : dict
+        The checkpoint's JSON config.
+    """
+
+    def __init__(self, model: EnergyModel, gripper_points, widths, config: dict):
+        self.model = model.eval()
+        self.gripper_points = torch.as_tensor(np.asarray(gripper_points), dtype=torch.float32)
+        self.widths = np.asarray(widths, dtype=float)
+        self.config = dict(config)
+
+    @property
+    def dtype(self) -> torch.dtype:
+        """The network's floating-point type (float32 unless converted)."""
+        return next(self.model.parameters()).dtype
+
+    def preshape_of(self, widths) -> np.ndarray:
+        """Index of the preshape nearest to each opening ``(m,)``."""
+        w = np.asarray(widths, dtype=float).reshape(-1, 1)
+        return np.abs(w - self.widths[None, :]).argmin(axis=1)
+
+    def object_features(self, cloud) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(feature (1, FEATURE), centroid (3,))`` of an object cloud ``(n, 3)``, world frame;
+        compute once per plan."""
+        pts = np.asarray(cloud, dtype=np.float32)
+        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0 or not np.isfinite(pts).all():
+            raise ValueError(f"cloud must be a finite non-empty (n, 3) array, got {pts.shape}")
+        centroid = torch.as_tensor(pts.mean(axis=0), dtype=self.dtype)
+        sub = object_subset(pts, self.config.get("object_points", OBJECT_POINTS))
+        sub = torch.as_tensor(sub, dtype=self.dtype)
+        with torch.no_grad():
+            feat = self.model.object_encoder((sub - centroid)[None])
+        return feat, centroid
+
+    def _energy(self, feat, centroid, tq: torch.Tensor, preshapes) -> torch.Tensor:
+        rot = quat_to_matrix(tq[:, 3:])
+        local = self.gripper_points[torch.as_tensor(preshapes, dtype=torch.long)].to(tq.dtype)
+        world = local @ rot.transpose(1, 2) + tq[:, None, :3]
+        return self.model.energy_from_features(
+            feat.expand(len(tq), -1), world - centroid[None, None, :]
+        )
+
+    def energy(self, cloud, poses, widths=None, grad: bool = False, features=None):
+        """Energies of grasps on a cloud, and optionally their gradients w.r.t. the poses.
+
+        Parameters
+        ----------
+        cloud : (n, 3) float
+            Object cloud, world frame, metres (ignored when ``features`` is given).
+        poses : (m, 7) float
+            ``(t, q)`` per grasp: hand-frame origin and unit quaternion (w, x, y, z), world.
+        widths : (m,) float, optional
+            Openings; the widest preshape by default.
+        grad : bool
+            Also return ``dE/d(t, q)`` ``(m, 7)`` by autograd.
+        features : tuple, optional
+            :meth:`object_features` of the cloud, to reuse across calls.
+
+        Returns
+        -------
+        (m,) float64, or ((m,) float64, (m, 7) float64) with ``grad``
+        """
+        tq = np.asarray(poses, dtype=np.float64)
+        if tq.ndim != 2 or tq.shape[1] != 7 or not np.isfinite(tq).all():
+            raise ValueError(f"poses must be a finite (m, 7) array of (t, q), got {tq.shape}")
+        if widths is None:
+            widths = np.full(len(tq), self.widths.max())
+        pre = self.preshape_of(widths)
+        feat, centroid = features if features is not None else self.object_features(cloud)
+        x = torch.as_tensor(tq, dtype=self.dtype).requires_grad_(grad)
+        with torch.set_grad_enabled(grad):
+            e = self._energy(feat, centroid, x, pre)
+            if not grad:
+                return e.detach().double().numpy()
+            (g,) = torch.autograd.grad(e.sum(), x)
+        return e.detach().double().numpy(), g.double().numpy()

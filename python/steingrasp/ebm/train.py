@@ -1,0 +1,213 @@
+"""Training the energy model on shards: contrastive pairs, Adam, validation on held-out groups.
+
+Loss softplus(E⁺ − E⁻) on (positive, negative) pairs (DESIGN.md): it lowers the energy of grasps
+that held in simulation below that of grasps that did not. Validation uses every labelled grasp
+of the held-out groups (about one in seven, :func:`~steingrasp.data.pairs.is_validation_group`):
+the AUROC of −energy against the simulated label, and the pairwise ranking accuracy (the share of
+(success, failure) pairs of a group whose success has the lower energy).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from ..data.pairs import build_pairs, group_name, is_validation_group
+from ..grasps import tq_from_pose
+from .model import EnergyModel, GraspEBM, gripper_local_points, object_subset, quat_to_matrix
+
+
+@dataclass
+class TrainConfig:
+    """Training settings (DESIGN.md defaults)."""
+
+    variant: str = "group"
+    epochs: int = 25
+    batch: int = 64
+    lr: float = 1e-3
+    weight_decay: float = 1e-5
+    seed: int = 0
+
+
+@dataclass
+class TrainResult:
+    """What training produced: the model and its per-epoch history."""
+
+    ebm: GraspEBM
+    history: list[dict] = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+
+
+def _gripper_clouds(gripper_points: torch.Tensor, tq: torch.Tensor, pre: torch.Tensor):
+    """World-frame gripper clouds ``(B, G, 3)`` of poses ``(B, 7)`` at preshapes ``(B,)``."""
+    rot = quat_to_matrix(tq[:, 3:])
+    return gripper_points[pre] @ rot.transpose(1, 2) + tq[:, None, :3]
+
+
+#: Pairs of one group per block; a batch mixes ``batch / GROUP_BLOCK`` groups, so the object
+#: encoder runs on a few clouds per batch instead of one per pair.
+GROUP_BLOCK = 8
+
+
+def group_batches(groups: np.ndarray, batch: int, rng) -> list[np.ndarray]:
+    """Pair indices in batches of about ``batch``, each made of blocks of ``GROUP_BLOCK`` pairs
+    of one group; blocks and pairs shuffled every call."""
+    blocks = []
+    for g in np.unique(groups):
+        idx = rng.permutation(np.flatnonzero(groups == g))
+        blocks += [idx[i : i + GROUP_BLOCK] for i in range(0, len(idx), GROUP_BLOCK)]
+    order = rng.permutation(len(blocks))
+    per = max(1, batch // GROUP_BLOCK)
+    starts = range(0, len(order), per)
+    return [np.concatenate([blocks[j] for j in order[i : i + per]]) for i in starts]
+
+
+def auroc(scores: np.ndarray, labels: np.ndarray) -> float:
+    """Area under the ROC curve of ``scores`` (higher = positive) for bool ``labels``; NaN if
+    one class is missing (Mann–Whitney U with average ranks for ties)."""
+    labels = np.asarray(labels, bool)
+    n_pos, n_neg = labels.sum(), (~labels).sum()
+    if n_pos == 0 or n_neg == 0:
+        return float("nan")
+    order = np.argsort(scores, kind="mergesort")
+    ranks = np.empty(len(scores))
+    s = np.asarray(scores)[order]
+    i = 0
+    while i < len(s):  # average ranks over ties
+        j = i
+        while j + 1 < len(s) and s[j + 1] == s[i]:
+            j += 1
+        ranks[order[i : j + 1]] = (i + j) / 2 + 1
+        i = j + 1
+    return float((ranks[labels].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
+
+
+def evaluate_groups(ebm: GraspEBM, shards: list[dict]) -> dict:
+    """AUROC and pairwise ranking accuracy of the energy on the shards' labelled grasps."""
+    energies, labels, correct, pairs = [], [], 0.0, 0
+    for shard in shards:
+        t, q = tq_from_pose(shard["poses"])
+        e = ebm.energy(shard["cloud"], np.concatenate([t, q], axis=1), shard["widths"])
+        y = shard["labels"].astype(bool)
+        energies.append(e)
+        labels.append(y)
+        if y.any() and (~y).any():
+            a = auroc(-e, y)  # within a group, AUROC = share of correctly ordered pairs
+            n = int(y.sum() * (~y).sum())
+            correct += a * n
+            pairs += n
+    e, y = np.concatenate(energies), np.concatenate(labels)
+    return {
+        "auroc": auroc(-e, y),
+        "ranking_accuracy": correct / pairs if pairs else float("nan"),
+        "grasps": int(len(y)),
+        "positives": int(y.sum()),
+        "groups": len(shards),
+    }
+
+
+def train(shards: list[dict], gripper, config: TrainConfig | None = None, progress=True):
+    """Fits an :class:`EnergyModel` to labelled shards.
+
+    Parameters
+    ----------
+    shards : list of dict
+        Labelled groups (:func:`steingrasp.data.load_shards`); about one in seven is held out.
+    gripper : steingrasp._core.Gripper
+    config : TrainConfig, optional
+    progress : bool
+
+    Returns
+    -------
+    TrainResult
+    """
+    cfg = config or TrainConfig()
+    torch.manual_seed(cfg.seed)
+    widths = np.asarray(gripper.widths)
+    train_shards = [s for s in shards if not is_validation_group(group_name(s))]
+    val_shards = [s for s in shards if is_validation_group(group_name(s))]
+    if not train_shards:
+        raise ValueError("no training groups (all were held out)")
+    pairs = build_pairs(train_shards, widths, cfg.variant, cfg.seed)
+    grip = torch.as_tensor(gripper_local_points(gripper), dtype=torch.float32)
+    clouds = torch.as_tensor(pairs["clouds"])
+    centroids = clouds.mean(dim=1)
+    centred = clouds - centroids[:, None, :]
+    arrays = {k: torch.as_tensor(pairs[k]) for k in ("group", "pos", "pos_pre", "neg", "neg_pre")}
+    n = len(arrays["group"])
+    net = EnergyModel()
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    ebm = GraspEBM(net, grip.numpy(), widths, {"variant": cfg.variant})
+    history, t0 = [], time.perf_counter()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        per_epoch = len(group_batches(pairs["group"], cfg.batch, np.random.default_rng(0)))
+        bar = tqdm(total=cfg.epochs * per_epoch, desc="train", unit="batch")
+    rng = np.random.default_rng(cfg.seed)
+    groups = pairs["group"]
+    for epoch in range(cfg.epochs):
+        net.train()
+        total, correct, seen = 0.0, 0, 0
+        for idx_np in group_batches(groups, cfg.batch, rng):
+            idx = torch.as_tensor(idx_np)
+            unique, inverse = np.unique(groups[idx_np], return_inverse=True)
+            if len(idx) < 2 or len(unique) < 2:  # batch norm needs variety
+                continue
+            g = arrays["group"][idx]
+            feat = net.object_encoder(centred[torch.as_tensor(unique)])[torch.as_tensor(inverse)]
+            c = centroids[g][:, None, :]
+            gp = _gripper_clouds(grip, arrays["pos"][idx], arrays["pos_pre"][idx]) - c
+            gn = _gripper_clouds(grip, arrays["neg"][idx], arrays["neg_pre"][idx]) - c
+            e = net.energy_from_features(torch.cat([feat, feat]), torch.cat([gp, gn]))
+            e_pos, e_neg = e[: len(idx)], e[len(idx) :]
+            loss = F.softplus(e_pos - e_neg).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(idx)
+            correct += int((e_pos < e_neg).sum())
+            seen += len(idx)
+            if bar is not None:
+                bar.update()
+                bar.set_postfix(loss=f"{total / seen:.3f}")
+        row = {"epoch": epoch + 1, "loss": total / seen, "pair_accuracy": correct / seen}
+        ebm.model = net.eval()
+        if val_shards:
+            row.update({f"val_{k}": v for k, v in evaluate_groups(ebm, val_shards).items()})
+        row["elapsed_s"] = time.perf_counter() - t0
+        history.append(row)
+        if bar is not None:
+            bar.write(
+                f"epoch {epoch + 1}: loss {row['loss']:.4f}, pairs {row['pair_accuracy']:.3f}"
+                + (
+                    f", val AUROC {row['val_auroc']:.3f}, ranking {row['val_ranking_accuracy']:.3f}"
+                    if val_shards
+                    else ""
+                )
+            )
+    if bar is not None:
+        bar.close()
+    summary = {
+        "variant": cfg.variant,
+        "epochs": cfg.epochs,
+        "batch": cfg.batch,
+        "lr": cfg.lr,
+        "weight_decay": cfg.weight_decay,
+        "seed": cfg.seed,
+        "train_groups": len(pairs["names"]),
+        "train_pairs": n,
+        "validation_groups": [group_name(s) for s in val_shards],
+        "train_time_s": time.perf_counter() - t0,
+        "final": history[-1] if history else {},
+    }
+    ebm.config.update(summary)
+    return TrainResult(ebm, history, summary)
+
+
+__all__ = ["TrainConfig", "TrainResult", "auroc", "evaluate_groups", "object_subset", "train"]

@@ -1,0 +1,119 @@
+"""Tests of dataset generation (resumable shards), shard files and training pairs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+trimesh = pytest.importorskip("trimesh")
+
+from steingrasp.data import generate, groups_for, load_shard, load_shards  # noqa: E402
+from steingrasp.data.pairs import VARIANTS, build_pairs, perturb  # noqa: E402
+from steingrasp.data.shards import write_shard  # noqa: E402
+from steingrasp.grasps import tq_from_pose  # noqa: E402
+
+FAST = {"particles": 2, "iterations": 5}
+
+
+@pytest.fixture(scope="module")
+def box_groups(tmp_path_factory):
+    """Two groups of a small box, its CoACD pieces cached in a temporary folder."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("STEINGRASP_CACHE", str(tmp_path_factory.mktemp("cache")))
+    box = trimesh.creation.box([0.05, 0.08, 0.06])
+    box.apply_translation([0, 0, 0.03])
+    path = tmp_path_factory.mktemp("meshes") / "box.stl"
+    box.export(path)
+    yield groups_for({"box": path})[:2]
+    mp.undo()
+
+
+def test_generation_writes_documented_shards(box_groups, tmp_path):
+    result = generate(box_groups, tmp_path, FAST, progress=False)
+    assert sorted(result["done"]) == sorted(g.name for g in box_groups) and not result["failed"]
+    shard = load_shard(tmp_path / f"{box_groups[0].name}.npz")
+    m = len(shard["poses"])
+    assert m == 7 * FAST["particles"]  # every particle of every preshape, not only the best
+    assert shard["labels"].dtype == bool and shard["reasons"].shape == (m,)
+    assert shard["cloud"].shape[1] == 3 and np.isfinite(shard["cloud"]).all()
+    assert shard["meta"]["versions"]["mujoco"] and shard["meta"]["group"]["object"] == "box"
+    # A label is success exactly when the reason is.
+    success = shard["meta"]["reasons"].index("success")
+    assert np.array_equal(shard["labels"], shard["reasons"] == success)
+
+
+def test_generation_resumes_without_redoing_finished_shards(box_groups, tmp_path):
+    generate(box_groups, tmp_path, FAST, progress=False)
+    first, second = (tmp_path / f"{g.name}.npz" for g in box_groups)
+    kept = first.stat().st_mtime_ns
+    # An interrupted run: one shard half-written (corrupt), a stray temporary file.
+    second.write_bytes(second.read_bytes()[:100])
+    (tmp_path / f".{second.name}.123.tmp").write_bytes(b"partial")
+    result = generate(box_groups, tmp_path, FAST, progress=False)
+    assert result["skipped"] == [box_groups[0].name]
+    assert result["done"] == [box_groups[1].name]
+    assert first.stat().st_mtime_ns == kept
+    load_shard(second)  # rewritten whole
+
+
+def test_corrupted_shard_is_a_clear_error(tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip file")
+    with pytest.raises(ValueError, match="not a readable steingrasp shard"):
+        load_shard(bad)
+    with pytest.raises(ValueError, match="no shards"):
+        load_shards(tmp_path / "empty")
+
+
+def test_bad_generation_arguments(box_groups, tmp_path):
+    with pytest.raises(ValueError, match="executor"):
+        generate(box_groups, tmp_path, executor="slurm")
+    with pytest.raises(ValueError, match="workers"):
+        generate(box_groups, tmp_path, workers=0)
+
+
+def synthetic_shard(tmp_path, i: int, rng) -> dict:
+    """A fake labelled group: successes have the TCP at the cloud's centre, failures 10 cm off."""
+    cloud = rng.uniform(-0.03, 0.03, size=(300, 3)) + [0, 0, 0.05]
+    poses = np.tile(np.eye(4), (40, 1, 1))
+    poses[:, :3, :3] = np.diag([1.0, -1.0, -1.0])
+    off = np.zeros((40, 3))
+    off[20:, 0] = 0.10
+    poses[:, :3, 3] = cloud.mean(axis=0) + off + [0, 0, 0.1029]
+    labels = np.arange(40) < 20
+    arrays = {
+        "cloud": cloud.astype(np.float32), "object_pose": np.eye(4), "camera_pose": np.eye(4),
+        "table_z": np.float64(0.0), "poses": poses, "widths": np.full(40, 0.08),
+        "matching_errors": np.zeros(40), "collision_free": np.ones(40, bool), "labels": labels,
+        "reasons": np.where(labels, 5, 2).astype(np.int8), "seed": np.int64(0),
+    }  # fmt: skip
+    group = {"object": f"obj{i}", "mesh": "", "yaw_deg": 0.0, "camera_height": 0.1, "index": 0}
+    write_shard(tmp_path / f"g{i}.npz", arrays, {"group": group, "reasons": []})
+    return load_shard(tmp_path / f"g{i}.npz")
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_pairs_of_every_variant(tmp_path, variant):
+    rng = np.random.default_rng(0)
+    shards = [synthetic_shard(tmp_path, i, rng) for i in range(3)]
+    widths = np.linspace(0.01, 0.08, 7)
+    p = build_pairs(shards, widths, variant, seed=1)
+    k = len(p["group"])
+    assert k == (3 * 80 if variant == "group" else 3 * 20)
+    assert p["pos"].shape == p["neg"].shape == (k, 7)
+    assert np.allclose(np.linalg.norm(p["neg"][:, 3:], axis=1), 1.0, atol=1e-5)
+    assert p["clouds"].shape[0] == 3 and p["names"].shape == (3,)
+    with pytest.raises(ValueError, match="variant"):
+        build_pairs(shards, widths, "fancy")
+
+
+def test_localized_negatives_stay_near_their_positive():
+    rng = np.random.default_rng(0)
+    t, q = tq_from_pose(np.tile(np.eye(4), (200, 1, 1)))
+    tq = np.concatenate([t, q], axis=1)
+    neg = perturb(tq, rng)
+    tcp_shift = np.linalg.norm(neg[:, :3] - tq[:, :3], axis=1)
+    assert tcp_shift.max() < 0.04 + 2 * 0.1029 * np.sin(np.deg2rad(20))
+    angle = 2 * np.degrees(np.arccos(np.clip(np.abs(neg[:, 3]), 0, 1)))
+    assert 9.9 < angle.min() and angle.max() < 40.1
