@@ -344,9 +344,10 @@ impl SteinIcp {
         self.iteration
     }
 
-    /// The gradient of the potential U (matching, centroid pull, collision) of every particle on
-    /// fresh mini-batches; `∇log p = −∇U`.
-    fn potential_gradients(&mut self) -> Vec<State> {
+    /// The gradient of the potential U of every particle on fresh mini-batches, split into the
+    /// weighted matching term `N ḡ` and the rest (centroid pull, collision, occlusion);
+    /// `∇log p = −(N ḡ + rest)`.
+    fn potential_gradients(&mut self) -> Vec<(State, State)> {
         let p = &self.params;
         let cloud = &*self.cloud;
         let gripper = &*self.gripper;
@@ -384,46 +385,22 @@ impl SteinIcp {
                 let q = quaternion(theta);
                 let r = (transform(theta, &gripper.tcp) - centroid) * (2.0 * inv_l2);
                 let gq = contract(&r, &rotate_jacobian(&q, &gripper.tcp));
-                let mut g = [0.0; 7];
+                let (mut matching, mut rest) = ([0.0; 7], [0.0; 7]);
                 for a in 0..7 {
                     let gc = if a < 3 { r[a] } else { gq[a - 3] };
                     let go = occ.map_or(0.0, |o| o[a]);
-                    g[a] = p.match_weight * m.grad[a]
-                        + p.centroid_weight * gc
-                        + p.collision_weight * inv_l2 * (c.grad[a] + go);
+                    matching[a] = p.match_weight * m.grad[a];
+                    rest[a] =
+                        p.centroid_weight * gc + p.collision_weight * inv_l2 * (c.grad[a] + go);
                 }
-                g
+                (matching, rest)
             })
             .collect()
     }
 
-    /// One SVGD iteration; `extra_score` (one per particle) is added to `∇log p`.
-    pub fn step(&mut self, extra_score: Option<&[State]>) -> Result<()> {
-        if let Some(e) = extra_score {
-            if e.len() != self.states.len() {
-                return Err(CoreError::invalid(format!(
-                    "extra_score has {} rows, expected {}",
-                    e.len(),
-                    self.states.len()
-                )));
-            }
-            if e.iter().any(|r| !r.iter().all(|v| v.is_finite())) {
-                return Err(CoreError::invalid("extra_score must be finite"));
-            }
-        }
-        let grads = self.potential_gradients();
-        let scores: Vec<State> = grads
-            .iter()
-            .enumerate()
-            .map(|(i, g)| {
-                let mut s = [0.0; 7];
-                for a in 0..7 {
-                    s[a] = -g[a] + extra_score.map_or(0.0, |e| e[i][a]);
-                }
-                s
-            })
-            .collect();
-        let kernels: Vec<Kernel> = (0..self.group_preshape.len())
+    /// The kernels of the groups (per-group median bandwidth of the quaternions).
+    fn group_kernels(&self) -> Vec<Kernel> {
+        (0..self.group_preshape.len())
             .map(|g| {
                 let members: Vec<State> = self
                     .states
@@ -437,7 +414,88 @@ impl SteinIcp {
                     h_q: median_bandwidth(&members),
                 }
             })
+            .collect()
+    }
+
+    fn check_rows(&self, rows: &[State], name: &str) -> Result<()> {
+        if rows.len() != self.states.len() {
+            return Err(CoreError::invalid(format!(
+                "{name} has {} rows, expected {}",
+                rows.len(),
+                self.states.len()
+            )));
+        }
+        if rows.iter().any(|r| !r.iter().all(|v| v.is_finite())) {
+            return Err(CoreError::invalid(format!("{name} must be finite")));
+        }
+        Ok(())
+    }
+
+    /// One iteration of the hybrid Stein update (the paper's method): with the energy gradient
+    /// `∇E` of each particle (from the EBM),
+    /// `∇log p ≈ −(w N ḡ + ∇E + rest)` with the dynamic weight `w = ‖∇E‖ / ‖N ḡ‖` (0 when
+    /// `N ḡ` vanishes), annealed by γ(t) inside the SVGD direction φ; the particle then moves
+    /// by Adam(φ) plus a decaying matching step `(1 − k/K)·lr·(−N ḡ/‖N ḡ‖)`.
+    pub fn step_hybrid(&mut self, energy_grad: &[State]) -> Result<()> {
+        self.check_rows(energy_grad, "energy_grad")?;
+        let parts = self.potential_gradients();
+        let mut descent = Vec::with_capacity(parts.len());
+        let scores: Vec<State> = parts
+            .iter()
+            .zip(energy_grad)
+            .map(|((matching, rest), ge)| {
+                let (w, unit) = hybrid_weight(matching, ge);
+                descent.push(unit);
+                let mut s = [0.0; 7];
+                for a in 0..7 {
+                    s[a] = -(w * matching[a] + ge[a] + rest[a]);
+                }
+                s
+            })
             .collect();
+        let kernels = self.group_kernels();
+        let gamma = annealing(
+            self.iteration,
+            self.params.iterations,
+            self.params.cycles,
+            self.params.power,
+        );
+        let phi = direction(&self.states, &scores, &self.groups, &kernels, gamma);
+        let lr = self.params.learning_rate;
+        let decay = 1.0 - self.iteration as f64 / self.params.iterations.max(1) as f64;
+        self.states
+            .par_iter_mut()
+            .zip(self.adams.par_iter_mut())
+            .zip(phi.par_iter().zip(descent.par_iter()))
+            .for_each(|((theta, adam), (f, unit))| {
+                let mut d = adam.step(f, lr);
+                for a in 0..7 {
+                    d[a] -= decay.max(0.0) * lr * unit[a];
+                }
+                apply(theta, &d);
+            });
+        self.iteration += 1;
+        Ok(())
+    }
+
+    /// One SVGD iteration; `extra_score` (one per particle) is added to `∇log p`.
+    pub fn step(&mut self, extra_score: Option<&[State]>) -> Result<()> {
+        if let Some(e) = extra_score {
+            self.check_rows(e, "extra_score")?;
+        }
+        let parts = self.potential_gradients();
+        let scores: Vec<State> = parts
+            .iter()
+            .enumerate()
+            .map(|(i, (matching, rest))| {
+                let mut s = [0.0; 7];
+                for a in 0..7 {
+                    s[a] = -(matching[a] + rest[a]) + extra_score.map_or(0.0, |e| e[i][a]);
+                }
+                s
+            })
+            .collect();
+        let kernels = self.group_kernels();
         let gamma = annealing(
             self.iteration,
             self.params.iterations,
@@ -605,6 +663,19 @@ fn holds(g: &Grasp, p: &PlanParams) -> bool {
         && !(g.tcp_depth < p.min_tcp_depth)
 }
 
+/// The hybrid update's dynamic weight `w = ‖∇E‖ / ‖N ḡ‖` and the unit matching direction
+/// `N ḡ / ‖N ḡ‖`; both 0 when the matching gradient vanishes, so `w` is always finite.
+fn hybrid_weight(matching: &State, energy_grad: &State) -> (f64, State) {
+    let norm = |v: &State| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let (nm, ne) = (norm(matching), norm(energy_grad));
+    if nm < 1e-12 {
+        return (0.0, [0.0; 7]);
+    }
+    let mut unit = *matching;
+    unit.iter_mut().for_each(|x| *x /= nm);
+    (ne / nm, unit)
+}
+
 /// Samples per axis of the closing region (x across the pads' width, y along the closing axis, z
 /// along the approach) for [`closing_fill`].
 const FILL_SAMPLES: [usize; 3] = [3, 9, 3];
@@ -697,4 +768,25 @@ pub fn plan_as_icp(
     let mut run = SteinIcp::new(cloud, gripper, preshapes, table_z, centroid, params)?;
     run.run()?;
     run.finish(None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hybrid_weight_balances_the_gradients_and_stays_finite() {
+        let m = [3.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0];
+        let e = [0.0, 10.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let (w, unit) = hybrid_weight(&m, &e);
+        assert!((w - 2.0).abs() < 1e-12);
+        assert!((unit[0] - 0.6).abs() < 1e-12 && (unit[2] - 0.8).abs() < 1e-12);
+        // A vanishing energy gradient: no matching weight either, but finite.
+        let (w, _) = hybrid_weight(&m, &[0.0; 7]);
+        assert_eq!(w, 0.0);
+        // A vanishing matching gradient: w = 0 rather than infinite.
+        let (w, unit) = hybrid_weight(&[0.0; 7], &e);
+        assert_eq!(w, 0.0);
+        assert!(unit.iter().all(|x| *x == 0.0));
+    }
 }

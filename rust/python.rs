@@ -93,6 +93,22 @@ fn array2<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<PyReadonlyArray2
 }
 
 /// A preshape index from Python (negative or out of range is a ValueError).
+/// Rows of a `(J, 7)` array-like as states, or a ValueError naming the argument.
+fn rows7(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<State>> {
+    let a = array2(obj, name)?;
+    let v = a.as_array();
+    if v.ncols() != 7 {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (J, 7), got {:?}",
+            v.shape()
+        )));
+    }
+    Ok(v.rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5], r[6]])
+        .collect())
+}
+
 fn preshape_arg(g: &Gripper, index: i64) -> PyResult<usize> {
     if index < 0 || index as usize >= g.preshapes.len() {
         return Err(PyValueError::new_err(format!(
@@ -484,26 +500,17 @@ impl PySteinIcp {
     /// One SVGD iteration; `extra_score` `(J, 7)` is added to ∇log p of each particle.
     #[pyo3(signature = (extra_score=None))]
     fn step(&self, py: Python<'_>, extra_score: Option<Bound<'_, PyAny>>) -> PyResult<()> {
-        let extra: Option<Vec<State>> = match extra_score {
+        let extra = match extra_score {
             None => None,
-            Some(a) => {
-                let a = array2(&a, "extra_score")?;
-                let v = a.as_array();
-                if v.ncols() != 7 {
-                    return Err(PyValueError::new_err(format!(
-                        "extra_score must have shape (J, 7), got {:?}",
-                        v.shape()
-                    )));
-                }
-                Some(
-                    v.rows()
-                        .into_iter()
-                        .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5], r[6]])
-                        .collect(),
-                )
-            }
+            Some(a) => Some(rows7(&a, "extra_score")?),
         };
         self.with_state(py, move |s| s.step(extra.as_deref()))
+    }
+
+    /// One hybrid Stein iteration with the energy gradient `(J, 7)` of each particle (dE/dθ).
+    fn step_hybrid(&self, py: Python<'_>, energy_grad: Bound<'_, PyAny>) -> PyResult<()> {
+        let grad = rows7(&energy_grad, "energy_grad")?;
+        self.with_state(py, move |s| s.step_hybrid(&grad))
     }
 
     /// Runs the remaining iterations.

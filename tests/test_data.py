@@ -117,3 +117,19 @@ def test_localized_negatives_stay_near_their_positive():
     assert tcp_shift.max() < 0.04 + 2 * 0.1029 * np.sin(np.deg2rad(20))
     angle = 2 * np.degrees(np.arccos(np.clip(np.abs(neg[:, 3]), 0, 1)))
     assert 9.9 < angle.min() and angle.max() < 40.1
+
+
+@pytest.mark.slow
+def test_ray_executor_gives_the_same_shards_as_the_local_pool(box_groups, tmp_path):
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, ignore_reinit_error=True)
+    try:
+        result = generate(box_groups, tmp_path / "ray", FAST, executor="ray", progress=False)
+    finally:
+        ray.shutdown()
+    assert sorted(result["done"]) == sorted(g.name for g in box_groups) and not result["failed"]
+    generate(box_groups, tmp_path / "local", FAST, workers=2, progress=False)
+    for g in box_groups:
+        a = load_shard(tmp_path / "ray" / f"{g.name}.npz")
+        b = load_shard(tmp_path / "local" / f"{g.name}.npz")
+        assert np.array_equal(a["poses"], b["poses"]) and np.array_equal(a["labels"], b["labels"])

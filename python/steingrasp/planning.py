@@ -100,8 +100,17 @@ def _plan_as_icp(
     return result, {"svgd_s": t1 - t0, "ranking_s": t2 - t1}
 
 
-#: Method name -> planner. Later methods (EBM, hybrid) register here.
+#: Method name -> planner: ``as-icp`` here, the learned ones from :mod:`steingrasp.hybrid`.
 METHODS: dict[str, Callable] = {"as-icp": _plan_as_icp}
+
+
+def _register_learned() -> None:
+    from .hybrid import register
+
+    register(METHODS)
+
+
+_register_learned()
 
 
 def plan(
@@ -283,13 +292,17 @@ def _to_grasp_set(result: dict, gripper, method: str, seed: int, params: dict) -
     free = np.asarray(result["collision_free"], dtype=bool)
     holds = np.asarray(result["holds"], dtype=bool)
     states = np.asarray(result["poses"], dtype=float)
+    scores = result.get("score")  # the learned methods order and score by energy and error
+    if scores is None:
+        scores = np.where(holds, np.clip(1.0 - err / worst, 0.0, 1.0), 0.0)
+    energy = result.get("energy")
     return GraspSet(
         poses=pose_from_tq(states[:, :3], states[:, 3:]),
         widths=np.asarray(result["width"], dtype=float),
-        scores=np.where(holds, np.clip(1.0 - err / worst, 0.0, 1.0), 0.0),
+        scores=np.asarray(scores, dtype=float),
         matching_errors=err,
         collision_free=free,
-        energies=None,
+        energies=None if energy is None else np.asarray(energy, dtype=float),
         gripper=gripper.name,
         method=method,
         seed=int(seed),

@@ -1,0 +1,177 @@
+"""The learned methods: the EBM inside Stein ICP (the paper's hybrid), the EBM alone, and the
+weakly integrated baseline that re-ranks AS-ICP grasps by energy.
+
+``hybrid``: one preshape (the widest) is optimised; every iteration the EBM's gradient ∇E of
+each particle goes to the core, which combines it with the matching gradient by the dynamic
+weight w = ‖∇E‖ / ‖N ḡ‖ (``SteinIcp.step_hybrid``). At the end each particle takes the preshape
+of lowest non-colliding matching error and the grasps are ordered by
+``norm(energy) + norm(matching error)`` (min–max over the particles), collision-free first.
+``hybrid+cost`` adds PartialError (penalises approaches near horizontal or from below) and
+PointInGrasp (rewards cloud points inside the closing region) to the energy.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+
+import numpy as np
+
+from . import _core
+
+#: The costs of ``hybrid+cost``: weight of PartialError and of PointInGrasp, and the approach
+#: z-component above which PartialError grows (−0.5: less than 30° below horizontal).
+PARTIAL_ERROR_WEIGHT = 1.0
+POINT_IN_GRASP_WEIGHT = 1.0
+PARTIAL_ERROR_ONSET = -0.5
+
+
+@functools.lru_cache(maxsize=4)
+def _cached_model(path: str):
+    from .ebm import load_model
+
+    return load_model(path)
+
+
+def get_model(model) -> tuple[object, float]:
+    """The EBM (cached per process) and the seconds this call spent loading it, including the
+    first import of torch."""
+    t0 = time.perf_counter()
+    from .ebm.checkpoint import model_paths
+
+    ebm = _cached_model(str(model_paths(model)[0].resolve()))
+    return ebm, time.perf_counter() - t0
+
+
+def _norm01(x: np.ndarray) -> np.ndarray:
+    """Min–max normalisation to [0, 1] (zeros when constant; NaN counts as the worst)."""
+    x = np.where(np.isfinite(x), x, np.nanmax(x) if np.isfinite(x).any() else 0.0)
+    span = float(x.max() - x.min()) if len(x) else 0.0
+    return (x - x.min()) / span if span > 0 else np.zeros_like(x)
+
+
+def _reorder(result: dict, energy: np.ndarray) -> dict:
+    """Result arrays ordered collision-free first, then by norm(energy) + norm(error)."""
+    err = np.asarray(result["matching_error"], float)
+    free = np.asarray(result["collision_free"], bool)
+    combined = _norm01(energy) + _norm01(err)
+    order = np.lexsort((combined, ~free))
+    out = {k: np.asarray(v)[order] for k, v in result.items()}
+    out["energy"] = energy[order]
+    out["score"] = np.where(out["collision_free"], 1.0 - 0.5 * combined[order], 0.0)
+    return out
+
+
+def cost_gradients(tq: np.ndarray, cloud: np.ndarray, gripper, width: float) -> np.ndarray:
+    """Gradient ``(J, 7)`` of PartialError + PointInGrasp at poses ``(J, 7)`` (torch autograd).
+
+    PartialError = relu(a_z − onset)² with ``a_z`` the approach's world z; PointInGrasp =
+    −mean over cloud points of a soft indicator of the closing region (sigmoids 2 mm wide).
+    """
+    import torch
+
+    from .ebm.model import quat_to_matrix
+
+    x = torch.as_tensor(tq, dtype=torch.float64).requires_grad_(True)
+    rot = quat_to_matrix(x[:, 3:])
+    approach_z = rot[:, 2, 2]
+    partial = torch.relu(approach_z - PARTIAL_ERROR_ONSET) ** 2
+    pts = torch.as_tensor(np.asarray(cloud, dtype=np.float64))
+    tcp = torch.as_tensor(np.asarray(gripper.tcp, dtype=np.float64))
+    local = torch.einsum("jik,jni->jnk", rot, pts[None] - x[:, None, :3]) - tcp
+    half = torch.tensor([0.01, width / 2, 0.02], dtype=torch.float64)
+    inside = torch.sigmoid((half - local.abs()) / 0.002).prod(dim=2)
+    in_grasp = -inside.mean(dim=1)
+    total = PARTIAL_ERROR_WEIGHT * partial + POINT_IN_GRASP_WEIGHT * in_grasp
+    (g,) = torch.autograd.grad(total.sum(), x)
+    return g.numpy()
+
+
+def plan_learned(
+    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance,
+    *, use_matching: bool, costs: bool,
+) -> tuple[dict, dict]:  # fmt: skip
+    """The ``ebm``, ``hybrid`` and ``hybrid+cost`` methods (see the module docstring)."""
+    params = dict(params)
+    ebm, load_s = get_model(params.pop("model", "ycb_group"))
+    energy_weight = float(params.pop("energy_weight", 1.0))
+    if not use_matching:  # the EBM alone: no matching, no centre pull; collisions still count
+        params["match_weight"] = 0.0
+        params["centroid_weight"] = 0.0
+    preshape = int(np.argmax(gripper.widths))
+    width = float(gripper.widths[preshape])
+    t0 = time.perf_counter()
+    run = _core.SteinIcp(
+        cloud, gripper, [preshape], table_z, centroid, params, threads, viewpoint,
+        occlusion_tolerance,
+    )  # fmt: skip
+    feats = ebm.object_features(cloud)
+    t1 = time.perf_counter()
+    iterations = int(params.get("iterations", 100))
+    energy_s = 0.0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=iterations, desc="hybrid" if use_matching else "ebm", unit="it",
+                   leave=False, delay=1.0)  # fmt: skip
+    while run.iteration < iterations:
+        states = np.asarray(run.states)
+        te = time.perf_counter()
+        _, grad = ebm.energy(None, states, np.full(len(states), width), grad=True, features=feats)
+        grad = energy_weight * grad
+        if costs:
+            grad = grad + cost_gradients(states, cloud, gripper, width)
+        energy_s += time.perf_counter() - te
+        if use_matching:
+            run.step_hybrid(grad)
+        else:
+            run.step(-grad)
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
+    t2 = time.perf_counter()
+    result = run.finish(list(range(len(gripper.widths))))
+    poses = np.asarray(result["poses"], dtype=float)
+    energy = ebm.energy(None, poses, result["width"], features=feats)
+    result = _reorder(result, energy)
+    t3 = time.perf_counter()
+    svgd_s = (t2 - t1) - energy_s
+    return result, {
+        "ebm_load_s": load_s,
+        "features_s": t1 - t0,
+        "svgd_s": svgd_s,
+        "energy_s": energy_s,
+        "ranking_s": t3 - t2,
+    }
+
+
+def plan_hybrid_metrics(
+    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance
+) -> tuple[dict, dict]:
+    """AS-ICP over all preshapes, its grasps re-ordered by norm(energy) + norm(error)."""
+    from .planning import _plan_as_icp
+
+    params = dict(params)
+    ebm, load_s = get_model(params.pop("model", "ycb_group"))
+    params.pop("energy_weight", None)
+    result, timing = _plan_as_icp(
+        cloud, gripper, table_z, centroid, params, threads, progress, viewpoint,
+        occlusion_tolerance,
+    )  # fmt: skip
+    t0 = time.perf_counter()
+    energy = ebm.energy(cloud, np.asarray(result["poses"], float), result["width"])
+    result = _reorder(result, energy)
+    return result, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
+
+
+def register(methods: dict) -> None:
+    """Adds the learned methods to the planner registry."""
+    methods["ebm"] = functools.partial(plan_learned, use_matching=False, costs=False)
+    methods["hybrid-metrics"] = plan_hybrid_metrics
+    methods["hybrid"] = functools.partial(plan_learned, use_matching=True, costs=False)
+    methods["hybrid+cost"] = functools.partial(plan_learned, use_matching=True, costs=True)
+
+
+__all__ = ["cost_gradients", "get_model", "plan_hybrid_metrics", "plan_learned", "register"]
