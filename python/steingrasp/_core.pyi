@@ -61,6 +61,8 @@ class SteinIcp:
     ) -> None: ...
     def step(self, extra_score: _F64 | None = None) -> None:
         """One SVGD iteration; ``extra_score`` ``(J, 7)`` is added to ∇log p."""
+    def step_hybrid(self, energy_grad: _F64) -> None:
+        """One hybrid Stein iteration with dE/dθ ``(J, 7)`` of each particle (the EBM's)."""
     def run(self) -> None: ...
     @property
     def states(self) -> _F64: ...
@@ -73,7 +75,8 @@ class SteinIcp:
     def finish(self, preshapes: list[int] | None = None) -> dict[str, np.ndarray]:
         """Ranked grasps: ``poses (m, 7)``, ``preshape``, ``width``, ``matching_error``,
         ``object_clearance``, ``table_clearance``, ``occluded_depth``, ``points_in_grasp``,
-        ``pad_contacts (m, 2)``, ``group``, ``collision_free``, ``holds``."""
+        ``fill`` (NaN when colliding), ``pad_contacts (m, 2)``, ``group``, ``collision_free``,
+        ``holds``."""
 
 def plan_as_icp(
     cloud: _F64,

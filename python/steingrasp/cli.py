@@ -45,6 +45,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         viewpoint=viewpoint,
         threads=args.threads,
         progress=not args.quiet,
+        **({"model": args.model} if args.method != "as-icp" else {}),
     )
     grasps.meta["cloud_file"] = str(args.cloud)
     kept = grasps.top(args.top) if args.top else grasps
@@ -56,6 +57,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"{grasps.meta['points_used']} points in "
             f"{grasps.timing_s['total_s']:.2f} s; wrote the best {len(kept)} to {args.output}"
         )
+        parts = ", ".join(
+            f"{k[:-2]} {v:.2f} s" for k, v in grasps.timing_s.items() if k != "total_s"
+        )
+        print(f"  timing: {parts}")
         for i in range(min(5, len(kept))):
             t = kept.tcp[i]
             print(
@@ -231,6 +236,66 @@ def _cmd_landscape(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bundled_groups():
+    """Groups of the bundled views (their folders stand in for the meshes)."""
+    from .assets import asset_dir
+    from .data.generate import Group
+    from .views import View
+
+    out = []
+    for obj in sorted((asset_dir() / "objects").iterdir()):
+        for i, folder in enumerate(sorted(obj.glob("views/*/"))):
+            v = View.load(folder)
+            out.append(Group(obj.name, str(folder), v.yaw_deg, v.camera_height, i))
+    return out
+
+
+#: ``--quick``: a run small enough for CI (two bundled groups, two seeds, short plans).
+QUICK = {"groups": 2, "seeds": 2, "iterations": 30, "particles": 8}
+
+
+def _cmd_experiment_run(args: argparse.Namespace) -> int:
+    from .data import groups_for
+    from .experiment import build_report, run_experiment, tasks_for
+    from .objects import load_split
+
+    split = load_split()
+    split_of = {o: "train" for o in split["train"]} | {o: "unseen" for o in split["unseen"]}
+    if args.quick or args.objects == "bundled":
+        groups = _bundled_groups()
+    else:
+        groups = groups_for(_object_meshes(args.objects))
+    seeds, params = args.seeds, {"iterations": args.iterations, "particles": args.particles}
+    if args.quick:
+        groups = groups[:: max(1, len(groups) // QUICK["groups"])][: QUICK["groups"]]
+        seeds = QUICK["seeds"]
+        params = {"iterations": QUICK["iterations"], "particles": QUICK["particles"]}
+    if args.limit:
+        groups = groups[: args.limit]
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    tasks = tasks_for(methods, groups, split_of)
+    if not args.quiet:
+        print(f"{len(tasks)} tasks ({len(methods)} methods x {len(groups)} groups, {seeds} seeds)")
+    result = run_experiment(tasks, args.out, seeds, params, args.workers, not args.quiet)
+    for name, err in result["failed"].items():
+        print(f"steingrasp: task {name} failed: {err}", file=sys.stderr)
+    report = build_report(args.out)
+    if not args.quiet:
+        print(f"done {len(result['done'])}, already there {len(result['skipped'])} in "
+              f"{result['elapsed_s']:.0f} s; wrote {Path(args.out) / 'report.md'}")  # fmt: skip
+        for m, s in report["methods"].items():
+            print(f"  {m:15s} mean {s['mean']:.3f} over {s['groups']} groups")
+    return 1 if result["failed"] else 0
+
+
+def _cmd_experiment_report(args: argparse.Namespace) -> int:
+    from .experiment import build_report
+
+    build_report(args.run, args.output)
+    print(f"wrote {Path(args.output or args.run) / 'report.md'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``steingrasp``."""
     p = argparse.ArgumentParser(
@@ -244,7 +309,14 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("cloud", help="point cloud: .ply, .pcd, .npy, .npz, .xyz or .txt (metres)")
     pl.add_argument("-o", "--output", default="grasps.json", help="grasp file to write")
     pl.add_argument("--render", metavar="PNG", help="also draw the cloud and the best grasps")
-    pl.add_argument("--method", default="as-icp", help="planner (default: as-icp)")
+    pl.add_argument(
+        "--method",
+        default="as-icp",
+        help="as-icp (default), ebm, hybrid-metrics, hybrid or hybrid+cost",
+    )
+    pl.add_argument(
+        "--model", default="ycb_group", help="EBM of the learned methods: bundled name or file"
+    )
     pl.add_argument("--gripper", default="franka_panda", help="gripper name or gripper.json")
     pl.add_argument("--particles", type=int, default=32, help="particles per preshape")
     pl.add_argument("--iterations", type=int, default=100, help="SVGD iterations")
@@ -338,6 +410,25 @@ def build_parser() -> argparse.ArgumentParser:
     ls.add_argument("--model", default="ycb_group", help="bundled model name or .safetensors")
     ls.add_argument("--resolution", type=int, default=41)
     ls.set_defaults(func=_cmd_landscape)
+
+    ex = sub.add_parser("experiment", help="every method on every group; the paper's tables")
+    xsub = ex.add_subparsers(dest="experiment_command", required=True)
+    xr = xsub.add_parser("run", help="run (or resume) an experiment and write its report")
+    xr.add_argument("--methods", default="naive,as-icp,ebm,hybrid-metrics,hybrid,hybrid+cost")
+    xr.add_argument("--objects", default="all", help="bundled, train, unseen, all or YCB ids")
+    xr.add_argument("--seeds", type=int, default=10)
+    xr.add_argument("--iterations", type=int, default=100)
+    xr.add_argument("--particles", type=int, default=32)
+    xr.add_argument("--workers", type=int, default=1)
+    xr.add_argument("--limit", type=int, default=0, help="only the first N groups (0: all)")
+    xr.add_argument("--quick", action="store_true", help="a small run for CI")
+    xr.add_argument("--out", type=Path, default=Path("runs/experiment"))
+    xr.add_argument("-q", "--quiet", action="store_true")
+    xr.set_defaults(func=_cmd_experiment_run)
+    xp = xsub.add_parser("report", help="rebuild the report of a run folder")
+    xp.add_argument("run", type=Path)
+    xp.add_argument("-o", "--output", type=Path, default=None)
+    xp.set_defaults(func=_cmd_experiment_report)
     return p
 
 

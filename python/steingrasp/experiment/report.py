@@ -1,0 +1,203 @@
+"""The experiment's report: the paper's table, seen vs unseen, KDE, diversity, timing, failures.
+
+Every number is computed here from the task shards of one run folder; ``report.json`` lists the
+shards it read, so a reader (and the tests) can recompute any figure.
+"""
+
+from __future__ import annotations
+
+import collections
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..sim import REASONS
+from .run import load_task_shard
+
+#: Thresholds of the paper's table: the share of groups whose success rate is at least these.
+THRESHOLDS = (0.1, 0.5, 0.9)
+
+
+def group_rate(shard: dict) -> float:
+    """Success rate of a task: successes over its records (the naive baseline has one)."""
+    return float(np.mean([r["success"] for r in shard["records"]]))
+
+
+def _angle_deg(q1: np.ndarray, q2: np.ndarray) -> float:
+    """Rotation angle between two grasp orientations, degrees: sign-invariant and modulo the
+    parallel-jaw hand's half turn about its approach axis (the same grasp)."""
+    w, x, y, z = q2
+    flipped = np.array([-z, -y, x, w])  # q2 ⊗ (0, 0, 0, 1): a half turn about the hand's z
+    dot = max(abs(float(q1 @ q2)), abs(float(q1 @ flipped)))
+    return float(np.degrees(2.0 * np.arccos(np.clip(dot, 0.0, 1.0))))
+
+
+def diversity(records: list[dict]) -> tuple[float, float]:
+    """``(translation m, rotation deg)`` diversity of grasps: the mean per-axis standard deviation
+    of their TCPs and the mean pairwise rotation angle (NaN with fewer than two grasps)."""
+    if len(records) < 2:
+        return float("nan"), float("nan")
+    tcp = np.array([r["tcp"] for r in records])
+    q = np.array([r["quaternion"] for r in records])
+    angles = [_angle_deg(q[i], q[j]) for i in range(len(q)) for j in range(i + 1, len(q))]
+    return float(tcp.std(axis=0).mean()), float(np.mean(angles))
+
+
+def _kde(values: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """Gaussian kernel density of ``values`` on ``grid`` (Silverman's bandwidth, at least 0.05)."""
+    v = np.asarray(values, float)
+    h = max(1.06 * v.std() * len(v) ** -0.2, 0.05) if len(v) > 1 else 0.1
+    d = (grid[:, None] - v[None, :]) / h
+    return np.exp(-0.5 * d * d).sum(axis=1) / (len(v) * h * np.sqrt(2 * np.pi))
+
+
+def summarise(shards: list[dict]) -> dict:
+    """Per-method figures (see the module docstring) from task shards."""
+    by_method: dict = collections.defaultdict(list)
+    for s in shards:
+        by_method[s["method"]].append(s)
+    out = {}
+    for method, items in sorted(by_method.items()):
+        rates = np.array([group_rate(s) for s in items])
+        splits = collections.defaultdict(list)
+        for s, r in zip(items, rates, strict=True):
+            splits[s["split"]].append(r)
+        reasons = collections.Counter(r["reason"] for s in items for r in s["records"])
+        plan_s = [r["plan_s"] for s in items for r in s["records"]]
+        stages = collections.defaultdict(list)
+        for s in items:
+            for r in s["records"]:
+                for k, v in r["timing_s"].items():
+                    stages[k].append(v)
+        div_all = [diversity(s["records"]) for s in items]
+        div_ok = [diversity([r for r in s["records"] if r["success"]]) for s in items]
+        out[method] = {
+            "groups": len(items),
+            "attempts": int(sum(len(s["records"]) for s in items)),
+            "mean": float(rates.mean()),
+            "std": float(rates.std()),
+            **{f"frac_ge_{t}": float((rates >= t).mean()) for t in THRESHOLDS},
+            "by_split": {k: float(np.mean(v)) for k, v in sorted(splits.items())},
+            "group_rates": {s["group_name"]: float(r) for s, r in zip(items, rates, strict=True)},
+            "reasons": {k: int(reasons.get(k, 0)) for k in REASONS},
+            "plan_s_median": float(np.median(plan_s)),
+            "stage_s_median": {k: float(np.median(v)) for k, v in sorted(stages.items())},
+            "diversity_attempted": _nanmean_pairs(div_all),
+            "diversity_successful": _nanmean_pairs(div_ok),
+        }
+    return out
+
+
+def _nanmean_pairs(pairs) -> list[float]:
+    """Column means of (translation, rotation) pairs ignoring NaN; NaN when none is finite."""
+    a = np.array(pairs, float).reshape(-1, 2)
+    return [float(np.nanmean(a[:, i])) if np.isfinite(a[:, i]).any() else float("nan")
+            for i in (0, 1)]  # fmt: skip
+
+
+def _markdown(summary: dict, n_shards: int, run_dir: Path) -> str:
+    lines = [
+        "# Experiment report",
+        "",
+        f"Computed by `steingrasp experiment report {run_dir}` from {n_shards} task shards "
+        "(one per method and group). Group success rate = successes of the top grasp over the "
+        "seeds (the naive baseline is deterministic and runs once).",
+        "",
+        "| method | groups | mean | std | ≥ 0.1 | ≥ 0.5 | ≥ 0.9 | " + "seen | unseen | bundled |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+
+    def fmt(x):
+        return "–" if x is None or not np.isfinite(x) else f"{x:.3f}"
+
+    for m, s in summary.items():
+        sp = s["by_split"]
+        lines.append(
+            f"| {m} | {s['groups']} | {fmt(s['mean'])} | {fmt(s['std'])} | "
+            + " | ".join(fmt(s[f"frac_ge_{t}"]) for t in THRESHOLDS)
+            + f" | {fmt(sp.get('train'))} | {fmt(sp.get('unseen'))} | {fmt(sp.get('bundled'))} |"
+        )
+    lines += ["", "## Timing (median per plan, seconds)", "", "| method | plan | stages |",
+              "|---|---:|---|"]  # fmt: skip
+    for m, s in summary.items():
+        st = ", ".join(f"{k} {v:.3f}" for k, v in s["stage_s_median"].items())
+        lines.append(f"| {m} | {s['plan_s_median']:.3f} | {st} |")
+    lines += ["", "## Grasp diversity (translation m, rotation °)", "",
+              "| method | attempted | successful |", "|---|---|---|"]  # fmt: skip
+    for m, s in summary.items():
+        a, b = s["diversity_attempted"], s["diversity_successful"]
+        lines.append(f"| {m} | {fmt(a[0])} m, {fmt(a[1])}° | {fmt(b[0])} m, {fmt(b[1])}° |")
+    lines += ["", "## Outcomes of the executed grasps", "",
+              "| method | " + " | ".join(REASONS) + " |",
+              "|---|" + "---:|" * len(REASONS)]  # fmt: skip
+    for m, s in summary.items():
+        lines.append(f"| {m} | " + " | ".join(str(s["reasons"][r]) for r in REASONS) + " |")
+    lines += ["", "![KDE of group success rates](kde.png)", "",
+              "![Grasp diversity](diversity.png)", ""]  # fmt: skip
+    return "\n".join(lines)
+
+
+def _figures(summary: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    grid = np.linspace(0.0, 1.0, 201)
+    fig, ax = plt.subplots(figsize=(6.5, 4), constrained_layout=True)
+    for m, s in summary.items():
+        ax.plot(grid, _kde(np.array(list(s["group_rates"].values())), grid),
+                label=f"{m} (mean {s['mean']:.2f})")  # fmt: skip
+    ax.set_xlabel("group success rate")
+    ax.set_ylabel("density")
+    ax.set_title("KDE of group success rates")
+    ax.legend(fontsize=8)
+    fig.savefig(out / "kde.png", dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6.5, 4), constrained_layout=True)
+    for i, (m, s) in enumerate(summary.items()):
+        c = f"C{i}"
+        ax.scatter(*s["diversity_attempted"], marker="o", color=c, label=f"{m} attempted")
+        if np.isfinite(s["diversity_successful"]).all():
+            ax.scatter(*s["diversity_successful"], marker="*", s=120, color=c,
+                       label=f"{m} successful")  # fmt: skip
+    ax.set_xlabel("translation diversity (mean TCP std per axis, m)")
+    ax.set_ylabel("rotation diversity (mean pairwise angle, °)")
+    ax.legend(fontsize=7)
+    fig.savefig(out / "diversity.png", dpi=110)
+    plt.close(fig)
+
+
+def build_report(run_dir, out_dir=None) -> dict:
+    """Writes ``report.md``, ``report.json``, ``kde.png`` and ``diversity.png``.
+
+    Parameters
+    ----------
+    run_dir : path
+        A run folder (its ``shards/`` from :func:`~steingrasp.experiment.run.run_experiment`).
+    out_dir : path, optional
+        Where to write (``run_dir`` by default).
+
+    Returns
+    -------
+    dict
+        The report's JSON content.
+    """
+    run_dir = Path(run_dir)
+    out = Path(out_dir) if out_dir else run_dir
+    paths = sorted((run_dir / "shards").glob("*.json"))
+    if not paths:
+        raise ValueError(f"{run_dir}: no experiment shards in {run_dir / 'shards'}")
+    shards = [load_task_shard(p) for p in paths]
+    summary = summarise(shards)
+    report = {
+        "format": "steingrasp.report/1",
+        "shards": [p.name for p in paths],
+        "methods": summary,
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "report.json").write_text(json.dumps(report, indent=1))
+    (out / "report.md").write_text(_markdown(summary, len(paths), run_dir))
+    _figures(summary, out)
+    return report
