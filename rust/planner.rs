@@ -192,7 +192,8 @@ pub struct Grasp {
     /// Cloud points inside the closing region between the pads.
     pub points_in_grasp: usize,
     /// Fraction of the closing region that is object: samples within `contact_distance` of a
-    /// cloud point or, with a viewpoint, inside the estimated occluded object. A single view
+    /// cloud point or, with a viewpoint, inside the estimated occluded object (NaN for grasps
+    /// in collision, which are not evaluated). A single view
     /// shows only the front, so this sees the part of the object between the pads that the
     /// point count misses.
     pub fill: f64,
@@ -453,6 +454,14 @@ impl SteinIcp {
                 s
             })
             .collect();
+        let decay = 1.0 - self.iteration as f64 / self.params.iterations.max(1) as f64;
+        self.advance(&scores, Some((&descent, decay.max(0.0))));
+        Ok(())
+    }
+
+    /// Moves every particle by Adam on its SVGD direction φ (from `scores` = ∇log p), plus
+    /// `−factor·lr·unit` when `extra` = `(unit directions, factor)` is given; next iteration.
+    fn advance(&mut self, scores: &[State], extra: Option<(&[State], f64)>) {
         let kernels = self.group_kernels();
         let gamma = annealing(
             self.iteration,
@@ -460,22 +469,23 @@ impl SteinIcp {
             self.params.cycles,
             self.params.power,
         );
-        let phi = direction(&self.states, &scores, &self.groups, &kernels, gamma);
+        let phi = direction(&self.states, scores, &self.groups, &kernels, gamma);
         let lr = self.params.learning_rate;
-        let decay = 1.0 - self.iteration as f64 / self.params.iterations.max(1) as f64;
         self.states
             .par_iter_mut()
             .zip(self.adams.par_iter_mut())
-            .zip(phi.par_iter().zip(descent.par_iter()))
-            .for_each(|((theta, adam), (f, unit))| {
+            .zip(phi.par_iter())
+            .enumerate()
+            .for_each(|(i, ((theta, adam), f))| {
                 let mut d = adam.step(f, lr);
-                for a in 0..7 {
-                    d[a] -= decay.max(0.0) * lr * unit[a];
+                if let Some((units, factor)) = extra {
+                    for a in 0..7 {
+                        d[a] -= factor * lr * units[i][a];
+                    }
                 }
                 apply(theta, &d);
             });
         self.iteration += 1;
-        Ok(())
     }
 
     /// One SVGD iteration; `extra_score` (one per particle) is added to `∇log p`.
@@ -495,24 +505,7 @@ impl SteinIcp {
                 s
             })
             .collect();
-        let kernels = self.group_kernels();
-        let gamma = annealing(
-            self.iteration,
-            self.params.iterations,
-            self.params.cycles,
-            self.params.power,
-        );
-        let phi = direction(&self.states, &scores, &self.groups, &kernels, gamma);
-        let lr = self.params.learning_rate;
-        self.states
-            .par_iter_mut()
-            .zip(self.adams.par_iter_mut())
-            .zip(phi.par_iter())
-            .for_each(|((theta, adam), f)| {
-                let d = adam.step(f, lr);
-                apply(theta, &d);
-            });
-        self.iteration += 1;
+        self.advance(&scores, None);
         Ok(())
     }
 
@@ -604,13 +597,18 @@ impl SteinIcp {
                         table_clearance: table,
                         collision_free: free,
                         points_in_grasp: near.count_in_closing_box(pre),
-                        fill: closing_fill(
-                            &self.cloud,
-                            self.occlusion.as_ref(),
-                            pre,
-                            theta,
-                            p.contact_distance,
-                        ),
+                        // Only for free grasps, like the pad contacts: the rest never rank first.
+                        fill: if free {
+                            closing_fill(
+                                &self.cloud,
+                                self.occlusion.as_ref(),
+                                pre,
+                                theta,
+                                p.contact_distance,
+                            )
+                        } else {
+                            f64::NAN
+                        },
                         tcp_depth: self
                             .occlusion
                             .as_ref()

@@ -99,7 +99,7 @@ fn rows7(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<State>> {
     let v = a.as_array();
     if v.ncols() != 7 {
         return Err(PyValueError::new_err(format!(
-            "{name} must have shape (J, 7), got {:?}",
+            "{name} must have shape (m, 7) = (tx, ty, tz, qw, qx, qy, qz), got {:?}",
             v.shape()
         )));
     }
@@ -164,16 +164,8 @@ fn points_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
 
 /// Reads an `(m, 7)` array of poses `(t, q)`; quaternions must be non-zero and are normalised.
 fn states_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<State>> {
-    let a = array2(obj, name)?;
-    let v = a.as_array();
-    if v.ncols() != 7 {
-        return Err(PyValueError::new_err(format!(
-            "{name} must have shape (m, 7) = (tx, ty, tz, qw, qx, qy, qz), got {:?}",
-            v.shape()
-        )));
-    }
-    let mut out = Vec::with_capacity(v.nrows());
-    for (i, r) in v.rows().into_iter().enumerate() {
+    let mut out = rows7(obj, name)?;
+    for (i, r) in out.iter_mut().enumerate() {
         if !r.iter().all(|x| x.is_finite()) {
             return Err(PyValueError::new_err(format!(
                 "{name}: row {i} is not finite"
@@ -186,7 +178,7 @@ fn states_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<State>> {
             )));
         }
         let q = normalize(&[r[3], r[4], r[5], r[6]]);
-        out.push([r[0], r[1], r[2], q[0], q[1], q[2], q[3]]);
+        r[3..7].copy_from_slice(&q);
     }
     Ok(out)
 }

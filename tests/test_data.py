@@ -74,8 +74,10 @@ def test_bad_generation_arguments(box_groups, tmp_path):
 
 
 def synthetic_shard(tmp_path, i: int, rng) -> dict:
-    """A fake labelled group: successes have the TCP at the cloud's centre, failures 10 cm off."""
-    cloud = rng.uniform(-0.03, 0.03, size=(300, 3)) + [0, 0, 0.05]
+    """A fake labelled group: successes have the TCP at the cloud's centre, failures 10 cm off.
+    Each group's box has its own size and place (batch norm needs clouds that differ)."""
+    half = rng.uniform(0.015, 0.04, size=3)
+    cloud = rng.uniform(-half, half, size=(300, 3)) + [*rng.uniform(-0.1, 0.1, 2), 0.05]
     poses = np.tile(np.eye(4), (40, 1, 1))
     poses[:, :3, :3] = np.diag([1.0, -1.0, -1.0])
     off = np.zeros((40, 3))

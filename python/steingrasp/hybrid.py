@@ -19,6 +19,13 @@ import numpy as np
 
 from . import _core
 
+#: Scale of the energy (and of the extra costs) in the hybrid update, an inverse temperature.
+#: The dynamic weight gives the matching term the energy gradient's magnitude, so this scale sets
+#: both against the centre pull and the collision penalty. Chosen on the 32 bundled views (seed 0,
+#: top grasp lift-and-shaken): 13/32 at 10, 10/32 at 30, and at 1 the centre pull swamps both
+#: (1/8 on a subset); AS-ICP scored 8/32 on the same views. The bundled objects are training
+#: objects, so the experiment's unseen objects are the fair test of this choice.
+ENERGY_WEIGHT = 10.0
 #: The costs of ``hybrid+cost``: weight of PartialError and of PointInGrasp, and the approach
 #: z-component above which PartialError grows (−0.5: less than 30° below horizontal).
 PARTIAL_ERROR_WEIGHT = 1.0
@@ -94,7 +101,7 @@ def plan_learned(
     """The ``ebm``, ``hybrid`` and ``hybrid+cost`` methods (see the module docstring)."""
     params = dict(params)
     ebm, load_s = get_model(params.pop("model", "ycb_group"))
-    energy_weight = float(params.pop("energy_weight", 1.0))
+    energy_weight = float(params.pop("energy_weight", ENERGY_WEIGHT))
     if not use_matching:  # the EBM alone: no matching, no centre pull; collisions still count
         params["match_weight"] = 0.0
         params["centroid_weight"] = 0.0
@@ -115,20 +122,30 @@ def plan_learned(
 
         bar = tqdm(total=iterations, desc="hybrid" if use_matching else "ebm", unit="it",
                    leave=False, delay=1.0)  # fmt: skip
-    while run.iteration < iterations:
-        states = np.asarray(run.states)
-        te = time.perf_counter()
-        _, grad = ebm.energy(None, states, np.full(len(states), width), grad=True, features=feats)
-        grad = energy_weight * grad
-        if costs:
-            grad = grad + cost_gradients(states, cloud, gripper, width)
-        energy_s += time.perf_counter() - te
-        if use_matching:
-            run.step_hybrid(grad)
-        else:
-            run.step(-grad)
-        if bar is not None:
-            bar.update()
+    import torch
+
+    # One torch thread: the per-iteration batch is small, and the core's threads run between.
+    torch_threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        while run.iteration < iterations:
+            states = np.asarray(run.states)
+            te = time.perf_counter()
+            _, grad = ebm.energy(
+                None, states, np.full(len(states), width), grad=True, features=feats
+            )
+            if costs:
+                grad = grad + cost_gradients(states, cloud, gripper, width)
+            grad = energy_weight * grad
+            energy_s += time.perf_counter() - te
+            if use_matching:
+                run.step_hybrid(grad)
+            else:
+                run.step(-grad)
+            if bar is not None:
+                bar.update()
+    finally:
+        torch.set_num_threads(torch_threads)
     if bar is not None:
         bar.close()
     t2 = time.perf_counter()

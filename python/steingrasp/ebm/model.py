@@ -14,7 +14,8 @@ from torch import nn
 #: Points of the object cloud fed to the encoder (a seeded subset, with repeats if fewer).
 OBJECT_POINTS = 256
 #: Points of the gripper cloud per preshape (a fixed subset of inner-surface and hull points).
-GRIPPER_POINTS = 64
+#: The gripper encoder runs every SVGD iteration on every particle, so it is kept small.
+GRIPPER_POINTS = 32
 #: Width of each encoder's output feature (DESIGN.md: 64).
 FEATURE = 64
 
@@ -43,7 +44,8 @@ class EnergyModel(nn.Module):
     def __init__(self, hidden: int = 256):
         super().__init__()
         self.object_encoder = PointNetEncoder()
-        self.gripper_encoder = PointNetEncoder()
+        # Narrower: it runs on every particle at every iteration of the hybrid planner.
+        self.gripper_encoder = PointNetEncoder(channels=(32, 64, 64, 128, 128))
         dims = [2 * FEATURE, hidden, hidden, hidden // 2]
         layers = []
         for a, b in zip(dims[:-1], dims[1:], strict=True):

@@ -66,6 +66,30 @@ def group_batches(groups: np.ndarray, batch: int, rng) -> list[np.ndarray]:
     return [np.concatenate([blocks[j] for j in order[i : i + per]]) for i in starts]
 
 
+def _recalibrate_batchnorm(net, grip, centred, centroids, arrays, groups, batch, rng) -> None:
+    """Recomputes every batch-norm layer's statistics as the plain average over one pass of the
+    training batches, weights fixed (forward only)."""
+    bns = [m for m in net.modules() if isinstance(m, torch.nn.BatchNorm1d)]
+    for m in bns:
+        m.reset_running_stats()
+        m.momentum = None  # cumulative average
+    net.train()
+    with torch.no_grad():
+        for idx_np in group_batches(groups, batch, rng):
+            unique, inverse = np.unique(groups[idx_np], return_inverse=True)
+            if len(idx_np) < 2 or len(unique) < 2:
+                continue
+            idx = torch.as_tensor(idx_np)
+            feat = net.object_encoder(centred[torch.as_tensor(unique)])[torch.as_tensor(inverse)]
+            c = centroids[arrays["group"][idx]][:, None, :]
+            gp = _gripper_clouds(grip, arrays["pos"][idx], arrays["pos_pre"][idx]) - c
+            gn = _gripper_clouds(grip, arrays["neg"][idx], arrays["neg_pre"][idx]) - c
+            net.energy_from_features(torch.cat([feat, feat]), torch.cat([gp, gn]))
+    for m in bns:
+        m.momentum = 0.1
+    net.eval()
+
+
 def auroc(scores: np.ndarray, labels: np.ndarray) -> float:
     """Area under the ROC curve of ``scores`` (higher = positive) for bool ``labels``; NaN if
     one class is missing (Mann–Whitney U with average ranks for ties)."""
@@ -193,6 +217,12 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
             )
     if bar is not None:
         bar.close()
+    # Batch-norm statistics of the final weights over the whole training set (the running
+    # averages lag the last updates and can even invert the ranking in evaluation mode).
+    _recalibrate_batchnorm(net, grip, centred, centroids, arrays, groups, cfg.batch, rng)
+    ebm.model = net.eval()
+    if val_shards and history:
+        history[-1].update({f"val_{k}": v for k, v in evaluate_groups(ebm, val_shards).items()})
     summary = {
         "variant": cfg.variant,
         "epochs": cfg.epochs,
@@ -204,6 +234,7 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
         "train_pairs": n,
         "validation_groups": [group_name(s) for s in val_shards],
         "train_time_s": time.perf_counter() - t0,
+        "batchnorm_recalibrated": True,
         "final": history[-1] if history else {},
     }
     ebm.config.update(summary)

@@ -47,8 +47,9 @@ def tasks_for(methods, groups: list[Group], split_of: dict[str, str]) -> list[Ex
     for m in methods:
         if m not in ALL_METHODS:
             raise ValueError(f"unknown method {m!r}; one of {', '.join(ALL_METHODS)}")
+    # Group-major, so that a partial run covers every method on the same groups.
     return [
-        ExperimentTask(m, g, split_of.get(g.object, "bundled")) for m in methods for g in groups
+        ExperimentTask(m, g, split_of.get(g.object, "bundled")) for g in groups for m in methods
     ]
 
 
