@@ -191,12 +191,6 @@ pub struct Grasp {
     pub collision_free: bool,
     /// Cloud points inside the closing region between the pads.
     pub points_in_grasp: usize,
-    /// Fraction of the closing region that is object: samples within `contact_distance` of a
-    /// cloud point or, with a viewpoint, inside the estimated occluded object (NaN for grasps
-    /// in collision, which are not evaluated). A single view
-    /// shows only the front, so this sees the part of the object between the pads that the
-    /// point count misses.
-    pub fill: f64,
     /// How far the TCP lies behind the observed surface seen from the viewpoint, metres
     /// (negative: in front of it; NaN without a viewpoint or where the view saw nothing).
     pub tcp_depth: f64,
@@ -597,18 +591,6 @@ impl SteinIcp {
                         table_clearance: table,
                         collision_free: free,
                         points_in_grasp: near.count_in_closing_box(pre),
-                        // Only for free grasps, like the pad contacts: the rest never rank first.
-                        fill: if free {
-                            closing_fill(
-                                &self.cloud,
-                                self.occlusion.as_ref(),
-                                pre,
-                                theta,
-                                p.contact_distance,
-                            )
-                        } else {
-                            f64::NAN
-                        },
                         tcp_depth: self
                             .occlusion
                             .as_ref()
@@ -672,39 +654,6 @@ fn hybrid_weight(matching: &State, energy_grad: &State) -> (f64, State) {
     let mut unit = *matching;
     unit.iter_mut().for_each(|x| *x /= nm);
     (ne / nm, unit)
-}
-
-/// Samples per axis of the closing region (x across the pads' width, y along the closing axis, z
-/// along the approach) for [`closing_fill`].
-const FILL_SAMPLES: [usize; 3] = [3, 9, 3];
-
-/// Fraction of a grid of samples in the closing region of `pre` at `theta` that lie within
-/// `dist` of a cloud point or inside the occluded object estimated by `occlusion`.
-fn closing_fill(
-    cloud: &ObjectCloud,
-    occlusion: Option<&Occlusion>,
-    pre: &crate::gripper::Preshape,
-    theta: &State,
-    dist: f64,
-) -> f64 {
-    let (lo, hi) = pre.closing_box;
-    let at = |k: usize, i: usize| {
-        let n = FILL_SAMPLES[k];
-        lo[k] + (hi[k] - lo[k]) * (i as f64 + 0.5) / n as f64
-    };
-    let mut filled = 0usize;
-    for i in 0..FILL_SAMPLES[0] {
-        for j in 0..FILL_SAMPLES[1] {
-            for k in 0..FILL_SAMPLES[2] {
-                let p = transform(theta, &Vec3::new(at(0, i), at(1, j), at(2, k)));
-                let occluded = occlusion.is_some_and(|o| o.behind(&p).0 > -o.tolerance);
-                if occluded || cloud.nearest(&p).1 < dist * dist {
-                    filled += 1;
-                }
-            }
-        }
-    }
-    filled as f64 / FILL_SAMPLES.iter().product::<usize>() as f64
 }
 
 /// Touching inner-surface points of the +y and −y pads (exact kd-tree distances).

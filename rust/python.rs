@@ -403,7 +403,6 @@ fn grasps_to_dict<'py>(py: Python<'py>, grasps: &[Grasp]) -> PyResult<Bound<'py,
         "points_in_grasp",
         int(|g| g.points_in_grasp as i64).into_pyarray(py),
     )?;
-    d.set_item("fill", float(|g| g.fill).into_pyarray(py))?;
     d.set_item("group", int(|g| g.group as i64).into_pyarray(py))?;
     let free: Vec<bool> = grasps.iter().map(|g| g.collision_free).collect();
     d.set_item("collision_free", free.into_pyarray(py))?;

@@ -75,8 +75,7 @@ class SteinIcp:
     def finish(self, preshapes: list[int] | None = None) -> dict[str, np.ndarray]:
         """Ranked grasps: ``poses (m, 7)``, ``preshape``, ``width``, ``matching_error``,
         ``object_clearance``, ``table_clearance``, ``occluded_depth``, ``points_in_grasp``,
-        ``fill`` (NaN when colliding), ``pad_contacts (m, 2)``, ``group``, ``collision_free``,
-        ``holds``."""
+        ``pad_contacts (m, 2)``, ``group``, ``collision_free``, ``holds``."""
 
 def plan_as_icp(
     cloud: _F64,

@@ -31,7 +31,7 @@ class Group:
     object : str
         Object id, e.g. ``"025_mug"``.
     mesh : str
-        Path of its mesh.
+        Path of its mesh, or of a saved view folder.
     yaw_deg, camera_height : float
         The view (object yaw on the table, camera height above it, metres).
     index : int
@@ -43,6 +43,16 @@ class Group:
     yaw_deg: float
     camera_height: float
     index: int
+
+    def view(self):
+        """The group's :class:`~steingrasp.views.View`: rendered from the mesh, or loaded when
+        ``mesh`` is a saved view folder (the bundled views)."""
+        from ..views import View, render_views
+
+        if Path(self.mesh).is_dir():
+            return View.load(self.mesh)
+        (view,) = render_views(self.mesh, [self.yaw_deg], [self.camera_height], seed=self.index)
+        return view
 
     @property
     def name(self) -> str:
@@ -88,11 +98,10 @@ def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: i
     """
     from .. import plan, sim
     from ..planning import prepare_cloud
-    from ..views import render_views
 
     path = Path(out_dir) / f"{group.name}.npz"
     t0 = time.perf_counter()
-    (view,) = render_views(group.mesh, [group.yaw_deg], [group.camera_height], seed=group.index)
+    view = group.view()
     cam = view.camera_pose[:3, 3]
     grasps = plan(
         view.points, table_z=view.table_z, viewpoint=cam, seed=seed, threads=1, **plan_params

@@ -66,7 +66,33 @@ def group_batches(groups: np.ndarray, batch: int, rng) -> list[np.ndarray]:
     return [np.concatenate([blocks[j] for j in order[i : i + per]]) for i in starts]
 
 
-def _recalibrate_batchnorm(net, grip, centred, centroids, arrays, groups, batch, rng) -> None:
+@dataclass
+class _PairData:
+    """Training pairs as tensors, and the energies of a batch of them."""
+
+    grip: torch.Tensor  # (P, G, 3) hand-frame gripper points per preshape
+    centred: torch.Tensor  # (groups, N, 3) object clouds minus their centroids
+    centroids: torch.Tensor  # (groups, 3)
+    arrays: dict  # group, pos, pos_pre, neg, neg_pre tensors (K, ...)
+    groups: np.ndarray  # (K,) group of each pair
+
+    def energies(self, net: EnergyModel, idx_np: np.ndarray):
+        """``(E⁺, E⁻)`` of the pairs ``idx_np``, or None when the batch is too uniform for batch
+        norm (fewer than two pairs or groups). The object encoder runs once per group."""
+        unique, inverse = np.unique(self.groups[idx_np], return_inverse=True)
+        if len(idx_np) < 2 or len(unique) < 2:
+            return None
+        idx, a = torch.as_tensor(idx_np), self.arrays
+        feat = net.object_encoder(self.centred[torch.as_tensor(unique)])
+        feat = feat[torch.as_tensor(inverse)]
+        c = self.centroids[a["group"][idx]][:, None, :]
+        gp = _gripper_clouds(self.grip, a["pos"][idx], a["pos_pre"][idx]) - c
+        gn = _gripper_clouds(self.grip, a["neg"][idx], a["neg_pre"][idx]) - c
+        e = net.energy_from_features(torch.cat([feat, feat]), torch.cat([gp, gn]))
+        return e[: len(idx)], e[len(idx) :]
+
+
+def _recalibrate_batchnorm(net: EnergyModel, data: _PairData, batch: int, rng) -> None:
     """Recomputes every batch-norm layer's statistics as the plain average over one pass of the
     training batches, weights fixed (forward only)."""
     bns = [m for m in net.modules() if isinstance(m, torch.nn.BatchNorm1d)]
@@ -75,16 +101,8 @@ def _recalibrate_batchnorm(net, grip, centred, centroids, arrays, groups, batch,
         m.momentum = None  # cumulative average
     net.train()
     with torch.no_grad():
-        for idx_np in group_batches(groups, batch, rng):
-            unique, inverse = np.unique(groups[idx_np], return_inverse=True)
-            if len(idx_np) < 2 or len(unique) < 2:
-                continue
-            idx = torch.as_tensor(idx_np)
-            feat = net.object_encoder(centred[torch.as_tensor(unique)])[torch.as_tensor(inverse)]
-            c = centroids[arrays["group"][idx]][:, None, :]
-            gp = _gripper_clouds(grip, arrays["pos"][idx], arrays["pos_pre"][idx]) - c
-            gn = _gripper_clouds(grip, arrays["neg"][idx], arrays["neg_pre"][idx]) - c
-            net.energy_from_features(torch.cat([feat, feat]), torch.cat([gp, gn]))
+        for idx_np in group_batches(data.groups, batch, rng):
+            data.energies(net, idx_np)
     for m in bns:
         m.momentum = 0.1
     net.eval()
@@ -162,7 +180,9 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
     centroids = clouds.mean(dim=1)
     centred = clouds - centroids[:, None, :]
     arrays = {k: torch.as_tensor(pairs[k]) for k in ("group", "pos", "pos_pre", "neg", "neg_pre")}
-    n = len(arrays["group"])
+    groups = pairs["group"]
+    n = len(groups)
+    data = _PairData(grip, centred, centroids, arrays, groups)
     net = EnergyModel()
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     ebm = GraspEBM(net, grip.numpy(), widths, {"variant": cfg.variant})
@@ -171,32 +191,24 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
     if progress:
         from tqdm import tqdm
 
-        per_epoch = len(group_batches(pairs["group"], cfg.batch, np.random.default_rng(0)))
+        per_epoch = len(group_batches(groups, cfg.batch, np.random.default_rng(0)))
         bar = tqdm(total=cfg.epochs * per_epoch, desc="train", unit="batch")
     rng = np.random.default_rng(cfg.seed)
-    groups = pairs["group"]
     for epoch in range(cfg.epochs):
         net.train()
         total, correct, seen = 0.0, 0, 0
         for idx_np in group_batches(groups, cfg.batch, rng):
-            idx = torch.as_tensor(idx_np)
-            unique, inverse = np.unique(groups[idx_np], return_inverse=True)
-            if len(idx) < 2 or len(unique) < 2:  # batch norm needs variety
+            pair = data.energies(net, idx_np)
+            if pair is None:
                 continue
-            g = arrays["group"][idx]
-            feat = net.object_encoder(centred[torch.as_tensor(unique)])[torch.as_tensor(inverse)]
-            c = centroids[g][:, None, :]
-            gp = _gripper_clouds(grip, arrays["pos"][idx], arrays["pos_pre"][idx]) - c
-            gn = _gripper_clouds(grip, arrays["neg"][idx], arrays["neg_pre"][idx]) - c
-            e = net.energy_from_features(torch.cat([feat, feat]), torch.cat([gp, gn]))
-            e_pos, e_neg = e[: len(idx)], e[len(idx) :]
+            e_pos, e_neg = pair
             loss = F.softplus(e_pos - e_neg).mean()
             opt.zero_grad()
             loss.backward()
             opt.step()
-            total += float(loss.detach()) * len(idx)
+            total += float(loss.detach()) * len(idx_np)
             correct += int((e_pos < e_neg).sum())
-            seen += len(idx)
+            seen += len(idx_np)
             if bar is not None:
                 bar.update()
                 bar.set_postfix(loss=f"{total / seen:.3f}")
@@ -219,7 +231,7 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
         bar.close()
     # Batch-norm statistics of the final weights over the whole training set (the running
     # averages lag the last updates and can even invert the ranking in evaluation mode).
-    _recalibrate_batchnorm(net, grip, centred, centroids, arrays, groups, cfg.batch, rng)
+    _recalibrate_batchnorm(net, data, cfg.batch, rng)
     ebm.model = net.eval()
     if val_shards and history:
         history[-1].update({f"val_{k}": v for k, v in evaluate_groups(ebm, val_shards).items()})

@@ -53,22 +53,13 @@ def tasks_for(methods, groups: list[Group], split_of: dict[str, str]) -> list[Ex
     ]
 
 
-def _view(group: Group):
-    from ..views import View, render_views
-
-    if Path(group.mesh).is_dir():  # a bundled view folder
-        return View.load(group.mesh)
-    (view,) = render_views(group.mesh, [group.yaw_deg], [group.camera_height], seed=group.index)
-    return view
-
-
 def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> str:
     """Plans ``seeds`` times (the naive baseline once), executes each plan's top grasp and writes
     the task's shard; returns its path."""
     from .. import plan, sim
     from ..baselines import top_down
 
-    view = _view(task.group)
+    view = task.group.view()
     cam = view.camera_pose[:3, 3]
     records = []
     for seed in range(1 if task.method == "naive" else seeds):

@@ -171,6 +171,7 @@ class _Trial:
         self.m, self.d, self.h = model, data, h
         self.obj_geoms = set(np.flatnonzero(model.geom_bodyid == h.object_body).tolist())
         self.hand_bodies = {int(b) for b in (h.hand_body, h.left_finger, h.right_finger)}
+        self.hand_geom = np.isin(model.geom_bodyid, list(self.hand_bodies))
         self.max_table_force = 0.0
         self._force = np.zeros(6)
 
@@ -197,15 +198,14 @@ class _Trial:
 
     def hand_table_force(self) -> float:
         """Total normal force between the hand's bodies and the table now, N."""
+        g = self.d.contact.geom  # (ncon, 2), vectorised: this runs at every approach step
+        t = self.h.table_geom
+        hand = self.hand_geom
+        hits = ((g[:, 0] == t) & hand[g[:, 1]]) | ((g[:, 1] == t) & hand[g[:, 0]])
         total = 0.0
-        for i, c in enumerate(self.d.contact[: self.d.ncon]):
-            g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if self.h.table_geom not in (g1, g2):
-                continue
-            other = g2 if g1 == self.h.table_geom else g1
-            if int(self.m.geom_bodyid[other]) in self.hand_bodies:
-                mujoco.mj_contactForce(self.m, self.d, i, self._force)
-                total += abs(self._force[0])
+        for i in np.flatnonzero(hits):
+            mujoco.mj_contactForce(self.m, self.d, int(i), self._force)
+            total += abs(self._force[0])
         return total
 
     def contacts(self, min_depth: float = 0.0) -> set[tuple[int, int]]:

@@ -172,13 +172,14 @@ def build_scene(
     )
 
     # The object: a free body in the mesh frame, colliding through its convex pieces.
+    if density is not None and not (np.isfinite(density) and density > 0):
+        raise ValueError(f"density must be a positive number of kg/m³, got {density}")
+    # Mass and inertia scale with the density: compute them once at unit density.
+    volume, com, unit_inertia = object_inertia(mesh_path, pieces, 1.0)
     if density is None:
         measured = known_mass(mesh_path)
-        volume, _, _ = object_inertia(mesh_path, pieces, 1.0)
         density = DENSITY if measured is None else measured / volume
-    elif not (np.isfinite(density) and density > 0):
-        raise ValueError(f"density must be a positive number of kg/m³, got {density}")
-    mass, com, inertia = object_inertia(mesh_path, pieces, density)
+    mass, inertia = density * volume, density * unit_inertia
     obj = world.add_body(
         name="object", pos=object_pose[:3, 3], quat=mat_to_quat(object_pose[:3, :3])
     )
