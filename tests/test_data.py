@@ -8,7 +8,13 @@ import pytest
 pytest.importorskip("mujoco")
 trimesh = pytest.importorskip("trimesh")
 
-from steingrasp.data import generate, groups_for, load_shard, load_shards  # noqa: E402
+from steingrasp.data import (  # noqa: E402
+    generate,
+    groups_for,
+    load_shard,
+    load_shards,
+    merge_shards,
+)  # fmt: skip
 from steingrasp.data.pairs import VARIANTS, build_pairs, perturb  # noqa: E402
 from steingrasp.data.shards import write_shard  # noqa: E402
 from steingrasp.grasps import tq_from_pose  # noqa: E402
@@ -93,6 +99,22 @@ def synthetic_shard(tmp_path, i: int, rng) -> dict:
     group = {"object": f"obj{i}", "mesh": "", "yaw_deg": 0.0, "camera_height": 0.1, "index": 0}
     write_shard(tmp_path / f"g{i}.npz", arrays, {"group": group, "reasons": []})
     return load_shard(tmp_path / f"g{i}.npz")
+
+
+def test_merging_puts_both_rounds_of_a_group_into_one(tmp_path):
+    rng = np.random.default_rng(0)
+    a = synthetic_shard(tmp_path / "a", 0, rng)
+    b = synthetic_shard(tmp_path / "b", 0, rng)  # the same group, a second round
+    c = synthetic_shard(tmp_path / "c", 1, rng)
+    merged = merge_shards([a, c, b])
+    assert [m["meta"]["group"]["object"] for m in merged] == ["obj0", "obj1"]
+    assert merged[0]["meta"]["merged"] == 2 and merged[1]["meta"]["merged"] == 1
+    assert len(merged[0]["poses"]) == len(merged[0]["labels"]) == 80
+    assert np.array_equal(merged[0]["labels"], np.concatenate([a["labels"], b["labels"]]))
+    assert np.array_equal(merged[0]["cloud"], a["cloud"]) and len(a["poses"]) == 40  # a kept
+    b["object_pose"] = b["object_pose"] + 1.0
+    with pytest.raises(ValueError, match="object pose"):
+        merge_shards([a, b])
 
 
 @pytest.mark.parametrize("variant", VARIANTS)

@@ -12,7 +12,14 @@ pytest.importorskip("mujoco")
 from steingrasp.cli import main  # noqa: E402
 from steingrasp.ebm.checkpoint import model_paths  # noqa: E402
 from steingrasp.experiment.report import THRESHOLDS  # noqa: E402
-from steingrasp.experiment.run import load_task_shard, tasks_for  # noqa: E402
+from steingrasp.experiment.run import (  # noqa: E402
+    ExperimentTask,
+    load_task_shard,
+    parse_method,
+    run_experiment,
+    tasks_for,
+)  # fmt: skip
+from steingrasp.parallel import run_tasks  # noqa: E402
 from steingrasp.sim import REASONS  # noqa: E402
 
 
@@ -56,6 +63,46 @@ def test_quick_experiment_end_to_end(tmp_path):
 def test_unknown_method_is_a_clear_error():
     with pytest.raises(ValueError, match="unknown method"):
         tasks_for(["magic"], [], {})
+    with pytest.raises(ValueError, match="takes no model"):
+        tasks_for(["as-icp:ycb_group"], [], {})
+    assert parse_method("hybrid:ycb_round2") == ("hybrid", {"model": "ycb_round2"})
+    assert parse_method("hybrid+cost") == ("hybrid+cost", {})
+
+
+def test_a_shard_short_of_seeds_is_extended_not_redone(tmp_path):
+    from steingrasp.cli import QUICK, _bundled_groups
+
+    group = _bundled_groups()[0]
+    task = ExperimentTask("as-icp", group, "bundled")
+    params = {"iterations": QUICK["iterations"], "particles": QUICK["particles"]}
+    run_experiment([task], tmp_path, seeds=1, plan_params=params, progress=False)
+    path = tmp_path / "shards" / f"{task.name}.json"
+    first = load_task_shard(path)["records"]
+    result = run_experiment([task], tmp_path, seeds=2, plan_params=params, progress=False)
+    assert result["done"] == [task.name] and not result["failed"]
+    shard = load_task_shard(path)
+    assert [r["seed"] for r in shard["records"]] == [0, 1] and shard["seeds"] == 2
+    assert shard["records"][0] == first[0]  # seed 0 kept, not planned again
+    # Other planner parameters do not mix with the shard's: a clear error, the shard untouched.
+    other = run_experiment([task], tmp_path, seeds=3, plan_params={**params, "iterations": 5},
+                           progress=False)  # fmt: skip
+    assert "planner parameters" in other["failed"][task.name]
+    assert load_task_shard(path)["records"] == shard["records"]
+
+
+def _fails_on_two(x: int) -> int:
+    if x == 2:
+        raise RuntimeError("boom")
+    return x
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_failing_task_is_recorded_and_the_others_finish(workers):
+    result = run_tasks(_fails_on_two, [1, 2, 3], workers=workers, progress=False)
+    assert result["done"] == ["1", "3"]
+    assert result["failed"] == {"2": "RuntimeError: boom"}
+    with pytest.raises(ValueError, match="executor"):
+        run_tasks(_fails_on_two, [1], executor="slurm")
 
 
 def test_report_of_an_empty_folder_is_a_clear_error(tmp_path, capsys):

@@ -176,9 +176,12 @@ def _cmd_data_generate(args: argparse.Namespace) -> int:
     groups = groups_for(_object_meshes(args.objects))
     if args.limit:
         groups = groups[: args.limit]
-    params = {"particles": args.particles, "iterations": args.iterations}
+    params = {"particles": args.particles, "iterations": args.iterations, "method": args.method}
+    if args.model:
+        params["model"] = args.model
     if not args.quiet:
-        print(f"{len(groups)} groups -> {args.out} ({args.executor}, {args.workers} workers)")
+        print(f"{len(groups)} groups -> {args.out} ({args.method}; {args.executor}, "
+              f"{args.workers} workers)")  # fmt: skip
     result = generate(
         groups, args.out, params, seed=args.seed, workers=args.workers,
         executor=args.executor, progress=not args.quiet,
@@ -196,21 +199,22 @@ def _cmd_data_generate(args: argparse.Namespace) -> int:
 def _cmd_train(args: argparse.Namespace) -> int:
     import json
 
-    from .data import load_shards
+    from .data import load_shards, merge_shards
     from .ebm import save_model
     from .ebm.train import TrainConfig, train
     from .grippers import load_gripper
 
-    shards = load_shards(args.data)
+    shards = merge_shards([s for folder in args.data for s in load_shards(folder)])
     gripper = load_gripper(args.gripper)
     cfg = TrainConfig(
         variant=args.variant, epochs=args.epochs, batch=args.batch, lr=args.lr,
         weight_decay=args.weight_decay, seed=args.seed,
     )  # fmt: skip
     if not args.quiet:
-        print(f"{len(shards)} groups from {args.data}; variant {cfg.variant}, {cfg.epochs} epochs")
+        print(f"{len(shards)} shards from {', '.join(map(str, args.data))}; variant {cfg.variant}, "
+              f"{cfg.epochs} epochs")  # fmt: skip
     result = train(shards, gripper, cfg, progress=not args.quiet)
-    config = {"gripper": gripper.name, "data": str(args.data), **result.summary}
+    config = {"gripper": gripper.name, "data": [str(d) for d in args.data], **result.summary}
     path = save_model(args.out, result.ebm.model, result.ebm.gripper_points.numpy(),
                       result.ebm.widths, config)  # fmt: skip
     history = Path(args.out).with_suffix(".history.json")
@@ -276,7 +280,9 @@ def _cmd_experiment_run(args: argparse.Namespace) -> int:
     tasks = tasks_for(methods, groups, split_of)
     if not args.quiet:
         print(f"{len(tasks)} tasks ({len(methods)} methods x {len(groups)} groups, {seeds} seeds)")
-    result = run_experiment(tasks, args.out, seeds, params, args.workers, not args.quiet)
+    result = run_experiment(
+        tasks, args.out, seeds, params, args.workers, not args.quiet, executor=args.executor
+    )
     for name, err in result["failed"].items():
         print(f"steingrasp: task {name} failed: {err}", file=sys.stderr)
     report = build_report(args.out)
@@ -375,7 +381,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     data = sub.add_parser("data", help="grasp datasets")
     dsub = data.add_subparsers(dest="data_command", required=True)
-    gen = dsub.add_parser("generate", help="AS-ICP candidates per group, labelled in MuJoCo")
+    gen = dsub.add_parser("generate", help="planned candidates per group, labelled in MuJoCo")
     gen.add_argument(
         "--objects", default="train", help="train, unseen, all, or comma-separated YCB ids"
     )
@@ -384,13 +390,21 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--executor", choices=("local", "ray"), default="local")
     gen.add_argument("--particles", type=int, default=32, help="particles per preshape")
     gen.add_argument("--iterations", type=int, default=100)
+    gen.add_argument(
+        "--method", default="as-icp",
+        help="planner whose grasps are labelled: as-icp (round 1) or hybrid (the 'new data' round)",
+    )  # fmt: skip
+    gen.add_argument("--model", default=None, help="EBM of a learned --method")
     gen.add_argument("--seed", type=int, default=0)
     gen.add_argument("--limit", type=int, default=0, help="only the first N groups (0: all)")
     gen.add_argument("-q", "--quiet", action="store_true")
     gen.set_defaults(func=_cmd_data_generate)
 
     tr = sub.add_parser("train", help="train the energy-based model on a dataset")
-    tr.add_argument("--data", type=Path, default=Path("data/ycb_train"), help="dataset folder")
+    tr.add_argument(
+        "--data", type=Path, nargs="+", default=[Path("data/ycb_train")],
+        help="dataset folders (several: the shards of one group are merged)",
+    )  # fmt: skip
     tr.add_argument("--out", type=Path, default=Path("out/model.safetensors"))
     tr.add_argument("--variant", choices=("raw", "balanced", "localized", "group"), default="group")
     tr.add_argument("--epochs", type=int, default=25)
@@ -414,12 +428,16 @@ def build_parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("experiment", help="every method on every group; the paper's tables")
     xsub = ex.add_subparsers(dest="experiment_command", required=True)
     xr = xsub.add_parser("run", help="run (or resume) an experiment and write its report")
-    xr.add_argument("--methods", default="naive,as-icp,ebm,hybrid-metrics,hybrid,hybrid+cost")
+    xr.add_argument(
+        "--methods", default="naive,as-icp,ebm,hybrid-metrics,hybrid,hybrid+cost",
+        help="comma-separated; METHOD:MODEL runs a learned method with another model",
+    )  # fmt: skip
     xr.add_argument("--objects", default="all", help="bundled, train, unseen, all or YCB ids")
     xr.add_argument("--seeds", type=int, default=10)
     xr.add_argument("--iterations", type=int, default=100)
     xr.add_argument("--particles", type=int, default=32)
-    xr.add_argument("--workers", type=int, default=1)
+    xr.add_argument("--workers", type=int, default=1, help="parallel tasks (local executor)")
+    xr.add_argument("--executor", choices=("local", "ray"), default="local")
     xr.add_argument("--limit", type=int, default=0, help="only the first N groups (0: all)")
     xr.add_argument("--quick", action="store_true", help="a small run for CI")
     xr.add_argument("--out", type=Path, default=Path("runs/experiment"))

@@ -26,6 +26,8 @@ from . import _core
 #: (1/8 on a subset); AS-ICP scored 8/32 on the same views. The bundled objects are training
 #: objects, so the experiment's unseen objects are the fair test of this choice.
 ENERGY_WEIGHT = 10.0
+#: Power p of the energy's fade (1 − k/K)^p over the iterations k of K; 0 keeps it constant.
+ENERGY_DECAY = 0.0
 #: The costs of ``hybrid+cost``: weight of PartialError and of PointInGrasp, and the approach
 #: z-component above which PartialError grows (−0.5: less than 30° below horizontal).
 PARTIAL_ERROR_WEIGHT = 1.0
@@ -102,6 +104,11 @@ def plan_learned(
     params = dict(params)
     ebm, load_s = get_model(params.pop("model", "ycb_group"))
     energy_weight = float(params.pop("energy_weight", ENERGY_WEIGHT))
+    energy_decay = float(params.pop("energy_decay", ENERGY_DECAY))
+    if not (np.isfinite(energy_weight) and energy_weight >= 0):
+        raise ValueError(f"energy_weight must be finite and >= 0, got {energy_weight}")
+    if not (np.isfinite(energy_decay) and energy_decay >= 0):
+        raise ValueError(f"energy_decay must be finite and >= 0, got {energy_decay}")
     if not use_matching:  # the EBM alone: no matching, no centre pull; collisions still count
         params["match_weight"] = 0.0
         params["centroid_weight"] = 0.0
@@ -136,7 +143,9 @@ def plan_learned(
             )
             if costs:
                 grad = grad + cost_gradients(states, cloud, gripper, width)
-            grad = energy_weight * grad
+            # (1 − k/K)^p: late iterations leave the particles to matching and collision.
+            fade = (1.0 - run.iteration / iterations) ** energy_decay if energy_decay else 1.0
+            grad = energy_weight * fade * grad
             energy_s += time.perf_counter() - te
             if use_matching:
                 run.step_hybrid(grad)

@@ -7,6 +7,14 @@ positive/negative pairs the energy-based model trains on.
 """
 
 from .generate import Group, generate, groups_for
-from .shards import SHARD_FORMAT, load_shard, load_shards
+from .shards import SHARD_FORMAT, load_shard, load_shards, merge_shards
 
-__all__ = ["SHARD_FORMAT", "Group", "generate", "groups_for", "load_shard", "load_shards"]
+__all__ = [
+    "SHARD_FORMAT",
+    "Group",
+    "generate",
+    "groups_for",
+    "load_shard",
+    "load_shards",
+    "merge_shards",
+]

@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import platform
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -177,10 +176,9 @@ def generate(
     dict
         ``{"done": [...], "skipped": [...], "failed": {name: error}, "elapsed_s": float}``.
     """
-    if executor not in ("local", "ray"):
-        raise ValueError(f"executor must be 'local' or 'ray', got {executor!r}")
-    if int(workers) < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
+    from ..parallel import check_executor, run_tasks
+
+    check_executor(executor, workers)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     params = dict(plan_params or {})
@@ -189,70 +187,8 @@ def generate(
     (out / "generation.json").write_text(
         json.dumps({"plan_params": params, "seed": seed, "groups": len(groups)}, indent=1)
     )
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(todo), desc="groups", unit="group", smoothing=0.1)
-    t0 = time.perf_counter()
-    done, failed = [], {}
-
-    def record(name: str, result=None, error=None) -> None:
-        if error is None:
-            done.append(name)
-        else:
-            failed[name] = f"{type(error).__name__}: {error}"
-        if bar is not None:
-            bar.update()
-
-    if executor == "ray":
-        _run_ray(todo, out, params, seed, record)
-    elif workers == 1:
-        for g in todo:
-            try:
-                record(g.name, generate_group(g, out, params, seed))
-            except Exception as e:  # one bad group must not lose the others
-                record(g.name, error=e)
-    else:
-        import multiprocessing as mp
-
-        with ProcessPoolExecutor(int(workers), mp_context=mp.get_context("spawn")) as ex:
-            futures = {ex.submit(generate_group, g, out, params, seed): g for g in todo}
-            for f in as_completed(futures):
-                g = futures[f]
-                try:
-                    record(g.name, f.result())
-                except Exception as e:
-                    record(g.name, error=e)
-    if bar is not None:
-        bar.close()
-    return {
-        "done": sorted(done),
-        "skipped": skipped,
-        "failed": failed,
-        "elapsed_s": time.perf_counter() - t0,
-    }
-
-
-def _run_ray(todo: list[Group], out: Path, params: dict, seed: int, record) -> None:
-    """Runs the groups as Ray tasks (``pip install 'ray>=2.9'``)."""
-    try:
-        import ray
-    except ModuleNotFoundError as e:
-        raise ModuleNotFoundError("executor='ray' needs Ray: pip install 'ray>=2.9,<3'") from e
-    started = not ray.is_initialized()
-    if started:
-        ray.init(ignore_reinit_error=True, log_to_driver=False)
-    try:
-        task = ray.remote(num_cpus=1)(generate_group)
-        pending = {task.remote(g, str(out), params, seed): g for g in todo}
-        while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1)
-            g = pending.pop(ready[0])
-            try:
-                record(g.name, ray.get(ready[0]))
-            except Exception as e:
-                record(g.name, error=e)
-    finally:
-        if started:
-            ray.shutdown()
+    result = run_tasks(
+        generate_group, todo, (out, params, seed), name=lambda g: g.name, workers=workers,
+        executor=executor, progress=progress, desc="groups", unit="group",
+    )  # fmt: skip
+    return {**result, "skipped": skipped}

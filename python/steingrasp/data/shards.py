@@ -80,3 +80,32 @@ def load_shards(folder) -> list[dict]:
     if not paths:
         raise ValueError(f"{folder}: no shards (*.npz) found")
     return [load_shard(p) for p in paths]
+
+
+#: Per-grasp arrays, concatenated when shards of one group are merged.
+GRASP_ARRAYS = ("poses", "widths", "matching_errors", "collision_free", "labels", "reasons")
+
+
+def merge_shards(shards: list[dict]) -> list[dict]:
+    """Shards of the same group (object and view) merged into one, in first-seen order.
+
+    The data loop labels a second planner's grasps on the same views; merging puts both rounds'
+    grasps into one group, so its positives are contrasted with the negatives of both. The first
+    shard's cloud and poses of object and camera are kept (the clouds of one view are the same);
+    ``meta["merged"]`` counts the shards. ValueError if two shards of one group disagree on the
+    object pose.
+    """
+    merged: dict[tuple, dict] = {}
+    for shard in shards:
+        g = shard["meta"]["group"]
+        key = (g["object"], round(float(g["yaw_deg"]), 3), round(float(g["camera_height"]), 3))
+        if key not in merged:
+            merged[key] = {**shard, "meta": {**shard["meta"], "merged": 1}}
+            continue
+        into = merged[key]
+        if not np.allclose(into["object_pose"], shard["object_pose"], atol=1e-9):
+            raise ValueError(f"shards of group {key} disagree on the object pose")
+        for k in GRASP_ARRAYS:
+            into[k] = np.concatenate([into[k], shard[k]])
+        into["meta"]["merged"] += 1
+    return list(merged.values())

@@ -2,8 +2,10 @@
 
 A shard ``<method>__<group>.json`` holds, per seed, the executed grasp (TCP, quaternion, width),
 its lift-and-shake outcome and the plan's timing. Finished shards are skipped, so a run resumes
-after an interruption. The naive top-down baseline has no randomness: it runs once per group and
-its one outcome counts for every seed.
+after an interruption; a shard with fewer seeds than asked for is extended with the missing ones
+(same planner parameters only). The naive top-down baseline has no randomness: it runs once per
+group and its one outcome counts for every seed. Tasks run in a local process pool or on Ray
+(:mod:`steingrasp.parallel`).
 """
 
 from __future__ import annotations
@@ -11,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -19,6 +20,11 @@ from ..data.generate import Group
 
 #: Methods of the experiment: the naive baseline and the planner's methods.
 ALL_METHODS = ("naive", "as-icp", "ebm", "hybrid-metrics", "hybrid", "hybrid+cost")
+#: Methods that take an energy model, written ``METHOD:MODEL`` to name another model than the
+#: default (e.g. ``hybrid:ycb_round2``, the second-round model of the data loop).
+LEARNED_METHODS = ("ebm", "hybrid-metrics", "hybrid", "hybrid+cost")
+#: Shard format.
+FORMAT = "steingrasp.experiment/1"
 
 
 @dataclass(frozen=True)
@@ -39,36 +45,70 @@ class ExperimentTask:
 
     @property
     def name(self) -> str:
-        return f"{self.method.replace('+', '_plus_')}__{self.group.name}"
+        m = self.method.replace("+", "_plus_").replace(":", "_with_")
+        return f"{m}__{self.group.name}"
+
+
+def parse_method(spec: str) -> tuple[str, dict]:
+    """``"hybrid:ycb_round2"`` -> ``("hybrid", {"model": "ycb_round2"})``; ValueError if the
+    method is unknown or a model is given to a method without one."""
+    method, _, model = spec.partition(":")
+    if method not in ALL_METHODS:
+        raise ValueError(f"unknown method {method!r}; one of {', '.join(ALL_METHODS)}")
+    if not model:
+        return method, {}
+    if method not in LEARNED_METHODS:
+        raise ValueError(f"{method!r} takes no model (got {spec!r})")
+    return method, {"model": model}
 
 
 def tasks_for(methods, groups: list[Group], split_of: dict[str, str]) -> list[ExperimentTask]:
     """Every (method, group) pair; ``split_of`` maps object ids to their split."""
     for m in methods:
-        if m not in ALL_METHODS:
-            raise ValueError(f"unknown method {m!r}; one of {', '.join(ALL_METHODS)}")
+        parse_method(m)
     # Group-major, so that a partial run covers every method on the same groups.
     return [
         ExperimentTask(m, g, split_of.get(g.object, "bundled")) for g in groups for m in methods
     ]
 
 
+def seeds_needed(method: str, seeds: int) -> int:
+    """Plans a finished task holds: one for the deterministic naive baseline, else ``seeds``."""
+    return 1 if method == "naive" else int(seeds)
+
+
 def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> str:
-    """Plans ``seeds`` times (the naive baseline once), executes each plan's top grasp and writes
-    the task's shard; returns its path."""
+    """Plans the seeds the task's shard lacks (the naive baseline once), executes each plan's top
+    grasp and writes the shard; returns its path.
+
+    ValueError if an existing shard was made with other planner parameters (it is left as is).
+    """
     from .. import plan, sim
     from ..baselines import top_down
 
+    path = Path(out_dir) / f"{task.name}.json"
+    records = []
+    try:
+        old = load_task_shard(path)
+    except ValueError:  # none yet, or unreadable: its seeds are planned again
+        old = None
+    if old is not None:
+        if old["plan_params"] != plan_params:
+            raise ValueError(
+                f"{path} was made with planner parameters {old['plan_params']}, not "
+                f"{plan_params}; use another output folder"
+            )
+        records = old["records"]
+    method, model = parse_method(task.method)
     view = task.group.view()
     cam = view.camera_pose[:3, 3]
-    records = []
-    for seed in range(1 if task.method == "naive" else seeds):
+    for seed in range(len(records), seeds_needed(task.method, seeds)):
         t0 = time.perf_counter()
-        if task.method == "naive":
+        if method == "naive":
             grasps = top_down(view.points, view.table_z)
         else:
-            grasps = plan(view.points, method=task.method, table_z=view.table_z, viewpoint=cam,
-                          seed=seed, threads=1, **plan_params)  # fmt: skip
+            grasps = plan(view.points, method=method, table_z=view.table_z, viewpoint=cam,
+                          seed=seed, threads=1, **plan_params, **model)  # fmt: skip
         plan_s = time.perf_counter() - t0
         top = grasps.top(1)
         (outcome,) = sim.evaluate(view, top, workers=1)
@@ -86,17 +126,16 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
             }
         )
     shard = {
-        "format": "steingrasp.experiment/1",
+        "format": FORMAT,
         "method": task.method,
         "group": asdict(task.group),
         "group_name": task.group.name,
         "object": task.group.object,
         "split": task.split,
-        "seeds": seeds,
+        "seeds": max(int(seeds), len(records)),
         "plan_params": plan_params,
         "records": records,
     }
-    path = Path(out_dir) / f"{task.name}.json"
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     tmp.write_text(json.dumps(shard, indent=1))
     os.replace(tmp, path)
@@ -107,58 +146,47 @@ def load_task_shard(path) -> dict:
     """A task shard, or ValueError if it is not a readable one."""
     try:
         d = json.loads(Path(path).read_text())
-        if d.get("format") != "steingrasp.experiment/1" or not d.get("records"):
+        if d.get("format") != FORMAT or not d.get("records"):
             raise ValueError("not an experiment shard")
     except (OSError, ValueError) as e:
         raise ValueError(f"{path}: not a readable experiment shard ({e})") from e
     return d
 
 
-def run_experiment(tasks, out_dir, seeds=10, plan_params=None, workers=1, progress=True) -> dict:
-    """Runs the tasks whose shards are missing; ``{"done", "skipped", "failed", "elapsed_s"}``."""
+def run_experiment(
+    tasks, out_dir, seeds=10, plan_params=None, workers=1, progress=True, executor="local"
+) -> dict:
+    """Runs the tasks whose shards are missing or short of seeds, in a local pool of ``workers``
+    processes or on Ray; ``{"done", "skipped", "failed", "elapsed_s"}``."""
+    from ..parallel import check_executor, run_tasks
+
+    check_executor(executor, workers)
     out = Path(out_dir)
     (out / "shards").mkdir(parents=True, exist_ok=True)
     params = dict(plan_params or {})
 
     def done_already(t: ExperimentTask) -> bool:
         try:
-            load_task_shard(out / "shards" / f"{t.name}.json")
-            return True
+            shard = load_task_shard(out / "shards" / f"{t.name}.json")
         except ValueError:
             return False
+        return len(shard["records"]) >= seeds_needed(t.method, seeds)
 
     todo = [t for t in tasks if not done_already(t)]
-    result = {"done": [], "skipped": [t.name for t in tasks if t not in todo], "failed": {}}
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(todo), desc="experiment", unit="task", smoothing=0.1)
-    t0 = time.perf_counter()
-
-    def record(t: ExperimentTask, fn) -> None:
-        try:
-            fn()
-            result["done"].append(t.name)
-        except Exception as e:  # one failing task must not lose the others
-            result["failed"][t.name] = f"{type(e).__name__}: {e}"
-        if bar is not None:
-            bar.update()
-
-    if workers <= 1:
-        for t in todo:
-            record(t, lambda t=t: run_task(t, out / "shards", seeds, params))
-    else:
-        import multiprocessing as mp
-
-        with ProcessPoolExecutor(int(workers), mp_context=mp.get_context("spawn")) as ex:
-            futs = {ex.submit(run_task, t, out / "shards", seeds, params): t for t in todo}
-            for f in as_completed(futs):
-                record(futs[f], f.result)
-    if bar is not None:
-        bar.close()
-    result["elapsed_s"] = time.perf_counter() - t0
-    return result
+    result = run_tasks(
+        run_task, todo, (out / "shards", seeds, params), name=lambda t: t.name,
+        workers=workers, executor=executor, progress=progress, desc="experiment",
+    )  # fmt: skip
+    return {**result, "skipped": [t.name for t in tasks if t not in todo]}
 
 
-__all__ = ["ALL_METHODS", "ExperimentTask", "load_task_shard", "run_experiment", "tasks_for"]
+__all__ = [
+    "ALL_METHODS",
+    "LEARNED_METHODS",
+    "ExperimentTask",
+    "load_task_shard",
+    "parse_method",
+    "run_experiment",
+    "seeds_needed",
+    "tasks_for",
+]
