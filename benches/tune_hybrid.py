@@ -7,7 +7,8 @@ Usage::
 
 Each ``--config`` is a JSON object of extra keyword arguments of :func:`steingrasp.plan`. Every
 config runs through the experiment's machinery (one resumable shard per method and group) on the
-same groups: every k-th group of the training objects so that ``--groups`` of them are used.
+same groups: every k-th group of the training objects from ``--offset`` on, so that ``--groups``
+of them are used.
 Prints, per config, the top grasp's success rate (mean group success), the share of top grasps the
 planner found collision-free, and the outcome counts.
 """
@@ -31,13 +32,14 @@ def main() -> None:
     parser.add_argument("--method", default="hybrid")
     parser.add_argument("--config", action="append", default=None, help="JSON planner kwargs")
     parser.add_argument("--groups", type=int, default=48)
+    parser.add_argument("--offset", type=int, default=0, help="start the stride at this group")
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("runs/tune"))
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     groups = groups_for(_object_meshes("train"))
-    groups = groups[:: max(1, len(groups) // args.groups)][: args.groups]
+    groups = groups[args.offset :: max(1, len(groups) // args.groups)][: args.groups]
     rows = []
     for text in args.config or ["{}"]:
         extra = json.loads(text)
@@ -58,6 +60,7 @@ def main() -> None:
             "reasons": dict(collections.Counter(r["reason"] for r in recs)),
             "groups": len(shards),
             "seeds": args.seeds,
+            "offset": args.offset,
         }
         rows.append(row)
         print(f"{json.dumps(extra):50s} mean {row['mean']:.3f}  top free "

@@ -11,7 +11,12 @@ pytest.importorskip("mujoco")
 
 from steingrasp.cli import main  # noqa: E402
 from steingrasp.ebm.checkpoint import model_paths  # noqa: E402
-from steingrasp.experiment.report import THRESHOLDS  # noqa: E402
+from steingrasp.experiment.report import (  # noqa: E402
+    THRESHOLDS,
+    bar,
+    common_groups,
+    summarise,
+)  # fmt: skip
 from steingrasp.experiment.run import (  # noqa: E402
     ExperimentTask,
     load_task_shard,
@@ -50,6 +55,10 @@ def test_quick_experiment_end_to_end(tmp_path):
         assert s["reasons"] == counts
         assert sum(counts.values()) == s["attempts"]
         assert s["plan_s_median"] > 0 or m == "naive"
+        assert s["seeds"] == (1 if m == "naive" else 2)
+    assert set(report["bar"]) == ({"hybrid"} & set(methods))
+    for m, b in report["bar"].items():
+        assert b["overall"] == report["methods"][m]["mean"]
     md = (out / "report.md").read_text()
     for m in methods:
         assert f"| {m} |" in md
@@ -58,6 +67,35 @@ def test_quick_experiment_end_to_end(tmp_path):
     assert main(["experiment", "run", "--quick", "-q", "--methods", ",".join(methods),
                  "--out", str(out)]) == 0  # fmt: skip
     assert before == {p.name: p.stat().st_mtime_ns for p in (out / "shards").iterdir()}
+
+
+def _fake_shard(method: str, group: str, split: str, successes: list[bool]) -> dict:
+    records = [{"success": ok, "reason": "success" if ok else "missed", "plan_s": 0.1,
+                "timing_s": {}, "tcp": [0, 0, 0], "quaternion": [1, 0, 0, 0]}
+               for ok in successes]  # fmt: skip
+    return {"method": method, "group_name": group, "split": split, "records": records}
+
+
+def test_the_bar_compares_hybrid_and_as_icp_on_the_same_unseen_groups():
+    shards = [
+        _fake_shard("as-icp", "a", "unseen", [True, False]),
+        _fake_shard("as-icp", "b", "unseen", [False, False]),
+        _fake_shard("hybrid", "a", "unseen", [True, True]),
+        _fake_shard("hybrid", "b", "unseen", [True, False]),
+        _fake_shard("hybrid", "c", "train", [True, True]),
+        _fake_shard("hybrid:round2", "a", "unseen", [False, False]),
+    ]
+    b = bar(summarise(shards), shards)
+    assert set(b) == {"hybrid", "hybrid:round2"}
+    assert b["hybrid"]["overall"] == pytest.approx(2.5 / 3) and b["hybrid"]["meets_overall"]
+    assert b["hybrid"]["unseen"] == 0.75 and b["hybrid"]["as_icp_unseen"] == 0.25
+    assert b["hybrid"]["unseen_groups"] == 2 and b["hybrid"]["meets_unseen"]
+    common = common_groups(summarise(shards), shards)
+    assert common["groups"] == 1  # only group a was run by every method
+    assert common["methods"]["hybrid"] == {"mean": 1.0, "by_split": {"unseen": 1.0}}
+    r2 = b["hybrid:round2"]
+    assert r2["unseen_groups"] == 1 and r2["as_icp_unseen"] == 0.5 and not r2["meets_unseen"]
+    assert not r2["meets_overall"]
 
 
 def test_unknown_method_is_a_clear_error():

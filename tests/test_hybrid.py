@@ -102,3 +102,22 @@ def test_hybrid_is_deterministic():
               iterations=20, seed=5)  # fmt: skip
     a, b = steingrasp.plan(view.points, **kw), steingrasp.plan(view.points, **kw)
     assert np.array_equal(a.poses, b.poses) and np.array_equal(a.energies, b.energies)
+
+
+@needs_model
+def test_collision_free_grasps_are_ordered_by_energy():
+    view = soup_view()
+    g = steingrasp.plan(view.points, method="hybrid", table_z=view.table_z,
+                        viewpoint=view.camera_pose[:3, 3], iterations=20)  # fmt: skip
+    free = g[g.collision_free]
+    assert np.all(np.diff(free.energies) >= 0)  # ERROR_WEIGHT = 0: the energy alone
+
+
+@needs_model
+@pytest.mark.parametrize("name", ["energy_weight", "energy_decay", "error_weight"])
+@pytest.mark.parametrize("value", [-1.0, float("nan")])
+def test_bad_hybrid_weights_are_clear_errors(name, value):
+    view = soup_view()
+    with pytest.raises(ValueError, match=name):
+        steingrasp.plan(view.points, method="hybrid", table_z=view.table_z, iterations=2,
+                        **{name: value})  # fmt: skip

@@ -45,7 +45,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         viewpoint=viewpoint,
         threads=args.threads,
         progress=not args.quiet,
-        **({"model": args.model} if args.method != "as-icp" else {}),
+        **({"model": args.model} if args.method != "as-icp" and args.model else {}),
     )
     grasps.meta["cloud_file"] = str(args.cloud)
     kept = grasps.top(args.top) if args.top else grasps
@@ -160,14 +160,17 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _object_meshes(spec: str) -> dict[str, Path]:
-    """``{id: mesh}`` for ``train``, ``unseen``, ``all`` (both) or a comma-separated id list."""
+    """``{id: mesh}`` for a comma-separated list of YCB ids and the names ``train``, ``unseen``
+    and ``all`` (both splits), in the order given, each object once."""
     from .objects import load_split, ycb_mesh
 
     split = load_split()
     named = {"train": split["train"], "unseen": split["unseen"]}
     named["all"] = sorted(split["train"] + split["unseen"])
-    ids = named.get(spec) or [s.strip() for s in spec.split(",") if s.strip()]
-    return {i: ycb_mesh(i) for i in ids}
+    ids = [
+        i for tok in spec.split(",") if tok.strip() for i in named.get(tok.strip(), [tok.strip()])
+    ]
+    return {i: ycb_mesh(i) for i in dict.fromkeys(ids)}
 
 
 def _cmd_data_generate(args: argparse.Namespace) -> int:
@@ -229,11 +232,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_landscape(args: argparse.Namespace) -> int:
-    from .ebm import load_model
+    from .ebm import DEFAULT_MODEL, load_model
     from .ebm.landscape import render_landscape
     from .io import load_cloud
 
-    ebm = load_model(args.model)
+    ebm = load_model(args.model or DEFAULT_MODEL)
     cloud = load_cloud(args.cloud)
     path = render_landscape(ebm, cloud, args.output, resolution=args.resolution)
     print(f"wrote {path}")
@@ -321,7 +324,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="as-icp (default), ebm, hybrid-metrics, hybrid or hybrid+cost",
     )
     pl.add_argument(
-        "--model", default="ycb_group", help="EBM of the learned methods: bundled name or file"
+        "--model",
+        default=None,
+        help="EBM of the learned methods: bundled name or .safetensors (default model if unset)",
     )
     pl.add_argument("--gripper", default="franka_panda", help="gripper name or gripper.json")
     pl.add_argument("--particles", type=int, default=32, help="particles per preshape")
@@ -421,7 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
     ls = esub.add_parser("landscape", help="PNG of the energy over top-down grasp positions")
     ls.add_argument("cloud", help="object cloud file")
     ls.add_argument("-o", "--output", default="out/landscape.png")
-    ls.add_argument("--model", default="ycb_group", help="bundled model name or .safetensors")
+    ls.add_argument("--model", default=None, help="bundled model name or .safetensors")
     ls.add_argument("--resolution", type=int, default=41)
     ls.set_defaults(func=_cmd_landscape)
 

@@ -4,8 +4,9 @@ weakly integrated baseline that re-ranks AS-ICP grasps by energy.
 ``hybrid``: one preshape (the widest) is optimised; every iteration the EBM's gradient ∇E of
 each particle goes to the core, which combines it with the matching gradient by the dynamic
 weight w = ‖∇E‖ / ‖N ḡ‖ (``SteinIcp.step_hybrid``). At the end each particle takes the preshape
-of lowest non-colliding matching error and the grasps are ordered by
-``norm(energy) + norm(matching error)`` (min–max over the particles), collision-free first.
+of lowest non-colliding matching error and the grasps are ordered collision-free first, then
+by energy (``ERROR_WEIGHT`` mixes in the min–max normalised matching error; ``hybrid-metrics``
+orders by ``norm(energy) + norm(matching error)``).
 ``hybrid+cost`` adds PartialError (penalises approaches near horizontal or from below) and
 PointInGrasp (rewards cloud points inside the closing region) to the energy.
 """
@@ -28,6 +29,14 @@ from . import _core
 ENERGY_WEIGHT = 10.0
 #: Power p of the energy's fade (1 − k/K)^p over the iterations k of K; 0 keeps it constant.
 ENERGY_DECAY = 0.0
+#: Weight of the normalised matching error against the normalised energy in the final order of
+#: ``ebm``, ``hybrid`` and ``hybrid+cost``: 0, the energy alone. Measured on training objects
+#: (48 groups × 2 seeds, twice, ``benches/tune_hybrid.py``, ``reports/tuning/``): with the
+#: second-round model the top grasp held in 52 % / 44 % of trials at 0 against 46 % / 38 % at 1
+#: (the same particles, only re-ordered); with the first-round model 50 % against 42 %.
+ERROR_WEIGHT = 0.0
+#: ``hybrid-metrics`` keeps its definition, norm(energy) + norm(matching error).
+METRICS_ERROR_WEIGHT = 1.0
 #: The costs of ``hybrid+cost``: weight of PartialError and of PointInGrasp, and the approach
 #: z-component above which PartialError grows (−0.5: less than 30° below horizontal).
 PARTIAL_ERROR_WEIGHT = 1.0
@@ -42,14 +51,23 @@ def _cached_model(path: str):
     return load_model(path)
 
 
-def get_model(model) -> tuple[object, float]:
-    """The EBM (cached per process) and the seconds this call spent loading it, including the
-    first import of torch."""
+def get_model(model=None) -> tuple[object, float]:
+    """The EBM ``model`` (a bundled name or a ``.safetensors`` path; None: the default model),
+    cached per process, and the seconds this call spent loading it, including the first import
+    of torch."""
     t0 = time.perf_counter()
-    from .ebm.checkpoint import model_paths
+    from .ebm.checkpoint import DEFAULT_MODEL, model_paths
 
-    ebm = _cached_model(str(model_paths(model)[0].resolve()))
+    ebm = _cached_model(str(model_paths(model or DEFAULT_MODEL)[0].resolve()))
     return ebm, time.perf_counter() - t0
+
+
+def _pop_weight(params: dict, name: str, default: float) -> float:
+    """``params.pop(name, default)`` as a float; ValueError unless finite and >= 0."""
+    value = float(params.pop(name, default))
+    if not (np.isfinite(value) and value >= 0):
+        raise ValueError(f"{name} must be finite and >= 0, got {value}")
+    return value
 
 
 def _norm01(x: np.ndarray) -> np.ndarray:
@@ -59,15 +77,15 @@ def _norm01(x: np.ndarray) -> np.ndarray:
     return (x - x.min()) / span if span > 0 else np.zeros_like(x)
 
 
-def _reorder(result: dict, energy: np.ndarray) -> dict:
-    """Result arrays ordered collision-free first, then by norm(energy) + norm(error)."""
+def _reorder(result: dict, energy: np.ndarray, error_weight: float) -> dict:
+    """Result arrays ordered collision-free first, then by norm(energy) + w·norm(error)."""
     err = np.asarray(result["matching_error"], float)
     free = np.asarray(result["collision_free"], bool)
-    combined = _norm01(energy) + _norm01(err)
+    combined = (_norm01(energy) + error_weight * _norm01(err)) / (1.0 + error_weight)
     order = np.lexsort((combined, ~free))
     out = {k: np.asarray(v)[order] for k, v in result.items()}
     out["energy"] = energy[order]
-    out["score"] = np.where(out["collision_free"], 1.0 - 0.5 * combined[order], 0.0)
+    out["score"] = np.where(out["collision_free"], 1.0 - combined[order], 0.0)
     return out
 
 
@@ -102,13 +120,10 @@ def plan_learned(
 ) -> tuple[dict, dict]:  # fmt: skip
     """The ``ebm``, ``hybrid`` and ``hybrid+cost`` methods (see the module docstring)."""
     params = dict(params)
-    ebm, load_s = get_model(params.pop("model", "ycb_group"))
-    energy_weight = float(params.pop("energy_weight", ENERGY_WEIGHT))
-    energy_decay = float(params.pop("energy_decay", ENERGY_DECAY))
-    if not (np.isfinite(energy_weight) and energy_weight >= 0):
-        raise ValueError(f"energy_weight must be finite and >= 0, got {energy_weight}")
-    if not (np.isfinite(energy_decay) and energy_decay >= 0):
-        raise ValueError(f"energy_decay must be finite and >= 0, got {energy_decay}")
+    ebm, load_s = get_model(params.pop("model", None))
+    energy_weight = _pop_weight(params, "energy_weight", ENERGY_WEIGHT)
+    energy_decay = _pop_weight(params, "energy_decay", ENERGY_DECAY)
+    error_weight = _pop_weight(params, "error_weight", ERROR_WEIGHT)
     if not use_matching:  # the EBM alone: no matching, no centre pull; collisions still count
         params["match_weight"] = 0.0
         params["centroid_weight"] = 0.0
@@ -161,7 +176,7 @@ def plan_learned(
     result = run.finish(list(range(len(gripper.widths))))
     poses = np.asarray(result["poses"], dtype=float)
     energy = ebm.energy(None, poses, result["width"], features=feats)
-    result = _reorder(result, energy)
+    result = _reorder(result, energy, error_weight)
     t3 = time.perf_counter()
     svgd_s = (t2 - t1) - energy_s
     return result, {
@@ -180,15 +195,17 @@ def plan_hybrid_metrics(
     from .planning import _plan_as_icp
 
     params = dict(params)
-    ebm, load_s = get_model(params.pop("model", "ycb_group"))
-    params.pop("energy_weight", None)
+    ebm, load_s = get_model(params.pop("model", None))
+    for name in ("energy_weight", "energy_decay"):  # no SVGD with the energy here
+        params.pop(name, None)
+    error_weight = _pop_weight(params, "error_weight", METRICS_ERROR_WEIGHT)
     result, timing = _plan_as_icp(
         cloud, gripper, table_z, centroid, params, threads, progress, viewpoint,
         occlusion_tolerance,
     )  # fmt: skip
     t0 = time.perf_counter()
     energy = ebm.energy(cloud, np.asarray(result["poses"], float), result["width"])
-    result = _reorder(result, energy)
+    result = _reorder(result, energy, error_weight)
     return result, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
 
 

@@ -74,6 +74,7 @@ def summarise(shards: list[dict]) -> dict:
         div_ok = [diversity([r for r in s["records"] if r["success"]]) for s in items]
         out[method] = {
             "groups": len(items),
+            "seeds": int(np.median([len(s["records"]) for s in items])),
             "attempts": int(sum(len(s["records"]) for s in items)),
             "mean": float(rates.mean()),
             "std": float(rates.std()),
@@ -89,6 +90,52 @@ def summarise(shards: list[dict]) -> dict:
     return out
 
 
+def common_groups(summary: dict, shards: list[dict]) -> dict:
+    """Means over the groups every method ran (the fair comparison when some methods ran on more
+    groups than others): ``{"groups": n, "methods": {m: {"mean", "by_split"}}}``."""
+    split = {s["group_name"]: s["split"] for s in shards}
+    sets = [set(s["group_rates"]) for s in summary.values()]
+    common = sorted(set.intersection(*sets)) if sets else []
+    out = {"groups": len(common), "methods": {}}
+    for m, s in summary.items():
+        rates = {g: s["group_rates"][g] for g in common}
+        by_split = collections.defaultdict(list)
+        for g, r in rates.items():
+            by_split[split[g]].append(r)
+        out["methods"][m] = {
+            "mean": float(np.mean(list(rates.values()))) if rates else float("nan"),
+            "by_split": {k: float(np.mean(v)) for k, v in sorted(by_split.items())},
+        }
+    return out
+
+
+#: The issue's bar: a hybrid's mean group success overall, and its margin over AS-ICP on the
+#: unseen objects (on the groups both ran).
+BAR_OVERALL = 0.60
+BAR_UNSEEN_MARGIN = 0.03
+
+
+def bar(summary: dict, shards: list[dict]) -> dict:
+    """For every hybrid variant (``hybrid``, ``hybrid:MODEL``): its overall mean, its unseen mean
+    and AS-ICP's on the same unseen groups, and whether each part of the bar is met."""
+    split = {s["group_name"]: s["split"] for s in shards}
+    out = {}
+    base = summary.get("as-icp", {}).get("group_rates", {})
+    for m, s in summary.items():
+        if m.partition(":")[0] != "hybrid":
+            continue
+        rates = s["group_rates"]
+        both = [g for g in rates if split.get(g) == "unseen" and g in base]
+        row = {"overall": s["mean"], "meets_overall": s["mean"] >= BAR_OVERALL}
+        if both:
+            mine = float(np.mean([rates[g] for g in both]))
+            theirs = float(np.mean([base[g] for g in both]))
+            row |= {"unseen": mine, "as_icp_unseen": theirs, "unseen_groups": len(both),
+                    "meets_unseen": mine - theirs >= BAR_UNSEEN_MARGIN}  # fmt: skip
+        out[m] = row
+    return out
+
+
 def _nanmean_pairs(pairs) -> list[float]:
     """Column means of (translation, rotation) pairs ignoring NaN; NaN when none is finite."""
     a = np.array(pairs, float).reshape(-1, 2)
@@ -96,16 +143,18 @@ def _nanmean_pairs(pairs) -> list[float]:
             for i in (0, 1)]  # fmt: skip
 
 
-def _markdown(summary: dict, n_shards: int, run_dir: Path) -> str:
+def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: Path) -> str:
     lines = [
         "# Experiment report",
         "",
         f"Computed by `steingrasp experiment report {run_dir}` from {n_shards} task shards "
         "(one per method and group). Group success rate = successes of the top grasp over the "
-        "seeds (the naive baseline is deterministic and runs once).",
+        "seeds (the naive baseline is deterministic and runs once). `METHOD:MODEL` is a learned "
+        "method with another energy model (the data loop's second round).",
         "",
-        "| method | groups | mean | std | ≥ 0.1 | ≥ 0.5 | ≥ 0.9 | " + "seen | unseen | bundled |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| method | groups | seeds | mean | std | ≥ 0.1 | ≥ 0.5 | ≥ 0.9 | "
+        "seen | unseen | bundled |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
 
     def fmt(x):
@@ -114,10 +163,29 @@ def _markdown(summary: dict, n_shards: int, run_dir: Path) -> str:
     for m, s in summary.items():
         sp = s["by_split"]
         lines.append(
-            f"| {m} | {s['groups']} | {fmt(s['mean'])} | {fmt(s['std'])} | "
+            f"| {m} | {s['groups']} | {s['seeds']} | {fmt(s['mean'])} | {fmt(s['std'])} | "
             + " | ".join(fmt(s[f"frac_ge_{t}"]) for t in THRESHOLDS)
             + f" | {fmt(sp.get('train'))} | {fmt(sp.get('unseen'))} | {fmt(sp.get('bundled'))} |"
         )
+    if any(s["groups"] > common["groups"] for s in summary.values()):
+        lines += ["", f"## On the {common['groups']} groups every method ran", "",
+                  "| method | mean | seen | unseen |", "|---|---:|---:|---:|"]  # fmt: skip
+        for m, c in common["methods"].items():
+            sp = c["by_split"]
+            lines.append(f"| {m} | {fmt(c['mean'])} | {fmt(sp.get('train'))} | "
+                         f"{fmt(sp.get('unseen'))} |")  # fmt: skip
+    if bars:
+        lines += ["", f"## The bar: overall ≥ {BAR_OVERALL:.2f}, unseen ≥ AS-ICP + "
+                  f"{BAR_UNSEEN_MARGIN:.2f}", "",
+                  "| method | overall | met | unseen | AS-ICP unseen (same groups) | met |",
+                  "|---|---:|---|---:|---:|---|"]  # fmt: skip
+        for m, b in bars.items():
+            yes = {True: "yes", False: "**no**", None: "–"}
+            lines.append(
+                f"| {m} | {fmt(b['overall'])} | {yes[b['meets_overall']]} | "
+                f"{fmt(b.get('unseen'))} | {fmt(b.get('as_icp_unseen'))} | "
+                f"{yes[b.get('meets_unseen')]} |"
+            )
     lines += ["", "## Timing (median per plan, seconds)", "", "| method | plan | stages |",
               "|---|---:|---|"]  # fmt: skip
     for m, s in summary.items():
@@ -191,13 +259,17 @@ def build_report(run_dir, out_dir=None) -> dict:
         raise ValueError(f"{run_dir}: no experiment shards in {run_dir / 'shards'}")
     shards = [load_task_shard(p) for p in paths]
     summary = summarise(shards)
+    bars = bar(summary, shards)
+    common = common_groups(summary, shards)
     report = {
         "format": "steingrasp.report/1",
         "shards": [p.name for p in paths],
         "methods": summary,
+        "common_groups": common,
+        "bar": bars,
     }
     out.mkdir(parents=True, exist_ok=True)
     (out / "report.json").write_text(json.dumps(report, indent=1))
-    (out / "report.md").write_text(_markdown(summary, len(paths), run_dir))
+    (out / "report.md").write_text(_markdown(summary, bars, common, len(paths), run_dir))
     _figures(summary, out)
     return report
