@@ -15,7 +15,7 @@ from steingrasp.ebm.checkpoint import model_paths  # noqa: E402
 from steingrasp.grippers import load_gripper  # noqa: E402
 from steingrasp.views import View  # noqa: E402
 
-LEARNED = ("ebm", "hybrid-metrics", "hybrid", "hybrid+cost")
+LEARNED = ("ebm", "hybrid-metrics", "hybrid", "hybrid+cost", "hybrid+fallback")
 needs_model = pytest.mark.skipif(
     not model_paths("ycb_group")[0].is_file(), reason="no bundled model"
 )
@@ -121,3 +121,18 @@ def test_bad_hybrid_weights_are_clear_errors(name, value):
     with pytest.raises(ValueError, match=name):
         steingrasp.plan(view.points, method="hybrid", table_z=view.table_z, iterations=2,
                         **{name: value})  # fmt: skip
+
+
+@needs_model
+def test_fallback_adds_as_icp_grasps_only_when_no_particle_is_free():
+    view = soup_view()
+    kw = dict(table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], iterations=10,
+              particles=4, seed=2)  # fmt: skip
+    plain = steingrasp.plan(view.points, method="hybrid", **kw)
+    assert plain.collision_free.any()
+    same = steingrasp.plan(view.points, method="hybrid+fallback", **kw)
+    assert np.array_equal(same.poses, plain.poses) and same.timing_s["fallback_s"] == 0.0
+    # A clearance no grasp can keep: nothing is free, so AS-ICP's 7 x 4 grasps join the pool.
+    pooled = steingrasp.plan(view.points, method="hybrid+fallback", object_clearance=1.0, **kw)
+    assert len(pooled) == 4 + 7 * 4 and not pooled.collision_free.any()
+    assert pooled.timing_s["fallback_s"] > 0 and np.all(np.diff(pooled.energies) >= 0)

@@ -7,7 +7,8 @@ weight w = ‖∇E‖ / ‖N ḡ‖ (``SteinIcp.step_hybrid``). At the end each 
 of lowest non-colliding matching error and the grasps are ordered collision-free first, then
 by energy (``ERROR_WEIGHT`` mixes in the min–max normalised matching error; ``hybrid-metrics``
 orders by ``norm(energy) + norm(matching error)``).
-``hybrid+cost`` adds PartialError (penalises approaches near horizontal or from below) and
+``hybrid+fallback`` is ``hybrid`` with AS-ICP's grasps as a fallback pool when no particle ends
+collision-free. ``hybrid+cost`` adds PartialError (penalises approaches near horizontal or from below) and
 PointInGrasp (rewards cloud points inside the closing region) to the energy.
 """
 
@@ -209,12 +210,40 @@ def plan_hybrid_metrics(
     return result, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
 
 
+def plan_hybrid_fallback(
+    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance
+) -> tuple[dict, dict]:
+    """``hybrid``; when none of its particles ends collision-free, AS-ICP's grasps over all
+    preshapes join the pool, and the pool is ordered as the hybrid orders (collision-free first,
+    then energy). The hybrid optimises one preshape, and the energy's pull into the object leaves
+    about a quarter of its plans without a collision-free particle, whose top grasps then rarely
+    hold; AS-ICP almost always has collision-free grasps for the energy to choose from."""
+    args = (cloud, gripper, table_z, centroid, params, threads, progress, viewpoint,
+            occlusion_tolerance)  # fmt: skip
+    result, timing = plan_learned(*args, use_matching=True, costs=False)
+    timing["fallback_s"] = 0.0
+    if np.asarray(result["collision_free"], bool).any():
+        return result, timing
+    t0 = time.perf_counter()
+    error_weight = float(params.get("error_weight", ERROR_WEIGHT))
+    extra, _ = plan_hybrid_metrics(*args[:4], {**params, "error_weight": error_weight}, *args[5:])
+    keys = [k for k in result if k in extra and k not in ("energy", "score")]
+    pool = {k: np.concatenate([np.asarray(result[k]), np.asarray(extra[k])]) for k in keys}
+    energy = np.concatenate([result["energy"], extra["energy"]])
+    timing["fallback_s"] = time.perf_counter() - t0
+    return _reorder(pool, energy, error_weight), timing
+
+
 def register(methods: dict) -> None:
     """Adds the learned methods to the planner registry."""
     methods["ebm"] = functools.partial(plan_learned, use_matching=False, costs=False)
     methods["hybrid-metrics"] = plan_hybrid_metrics
     methods["hybrid"] = functools.partial(plan_learned, use_matching=True, costs=False)
     methods["hybrid+cost"] = functools.partial(plan_learned, use_matching=True, costs=True)
+    methods["hybrid+fallback"] = plan_hybrid_fallback
 
 
-__all__ = ["cost_gradients", "get_model", "plan_hybrid_metrics", "plan_learned", "register"]
+__all__ = [
+    "cost_gradients", "get_model", "plan_hybrid_fallback", "plan_hybrid_metrics", "plan_learned",
+    "register",
+]
