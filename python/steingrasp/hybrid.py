@@ -8,8 +8,8 @@ of lowest non-colliding matching error and the grasps are ordered collision-free
 by energy (``ERROR_WEIGHT`` mixes in the min–max normalised matching error; ``hybrid-metrics``
 orders by ``norm(energy) + norm(matching error)``).
 ``hybrid+fallback`` is ``hybrid`` with AS-ICP's grasps as a fallback pool when no particle ends
-collision-free. ``hybrid+cost`` adds PartialError (penalises approaches near horizontal or from below) and
-PointInGrasp (rewards cloud points inside the closing region) to the energy.
+collision-free. ``hybrid+cost`` adds PartialError (penalises approaches near horizontal or from
+below) and PointInGrasp (rewards cloud points inside the closing region) to the energy.
 """
 
 from __future__ import annotations
@@ -244,6 +244,10 @@ def register(methods: dict) -> None:
 
 
 __all__ = [
-    "cost_gradients", "get_model", "plan_hybrid_fallback", "plan_hybrid_metrics", "plan_learned",
+    "cost_gradients",
+    "get_model",
+    "plan_hybrid_fallback",
+    "plan_hybrid_metrics",
+    "plan_learned",
     "register",
 ]
