@@ -7,9 +7,10 @@ weight w = ‖∇E‖ / ‖N ḡ‖ (``SteinIcp.step_hybrid``). At the end each 
 of lowest non-colliding matching error and the grasps are ordered collision-free first, then
 by energy (``ERROR_WEIGHT`` mixes in the min–max normalised matching error; ``hybrid-metrics``
 orders by ``norm(energy) + norm(matching error)``).
-``hybrid+fallback`` is ``hybrid`` with AS-ICP's grasps as a fallback pool when no particle ends
-collision-free. ``hybrid+cost`` adds PartialError (penalises approaches near horizontal or from
-below) and PointInGrasp (rewards cloud points inside the closing region) to the energy.
+``hybrid+fallback`` (``hybrid+cost+fallback``) is ``hybrid`` (``hybrid+cost``) with AS-ICP's
+grasps as a fallback pool when no particle ends collision-free. ``hybrid+cost`` adds PartialError
+(penalises approaches near horizontal or from below) and PointInGrasp (rewards cloud points
+inside the closing region) to the energy.
 """
 
 from __future__ import annotations
@@ -211,16 +212,18 @@ def plan_hybrid_metrics(
 
 
 def plan_hybrid_fallback(
-    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance
-) -> tuple[dict, dict]:
-    """``hybrid``; when none of its particles ends collision-free, AS-ICP's grasps over all
-    preshapes join the pool, and the pool is ordered as the hybrid orders (collision-free first,
-    then energy). The hybrid optimises one preshape, and the energy's pull into the object leaves
-    about a quarter of its plans without a collision-free particle, whose top grasps then rarely
-    hold; AS-ICP almost always has collision-free grasps for the energy to choose from."""
+    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance,
+    *, costs: bool = False,
+) -> tuple[dict, dict]:  # fmt: skip
+    """``hybrid`` (``hybrid+cost`` with ``costs``); when none of its particles ends
+    collision-free, AS-ICP's grasps over all preshapes join the pool, which is then ordered as the
+    hybrid orders (collision-free first, then energy). The hybrid optimises one preshape, and the
+    energy's pull into the object leaves about a quarter of its plans without a collision-free
+    particle, whose top grasps then rarely hold; AS-ICP almost always has collision-free grasps
+    for the energy to choose from."""
     args = (cloud, gripper, table_z, centroid, params, threads, progress, viewpoint,
             occlusion_tolerance)  # fmt: skip
-    result, timing = plan_learned(*args, use_matching=True, costs=False)
+    result, timing = plan_learned(*args, use_matching=True, costs=costs)
     timing["fallback_s"] = 0.0
     if np.asarray(result["collision_free"], bool).any():
         return result, timing
@@ -241,6 +244,7 @@ def register(methods: dict) -> None:
     methods["hybrid"] = functools.partial(plan_learned, use_matching=True, costs=False)
     methods["hybrid+cost"] = functools.partial(plan_learned, use_matching=True, costs=True)
     methods["hybrid+fallback"] = plan_hybrid_fallback
+    methods["hybrid+cost+fallback"] = functools.partial(plan_hybrid_fallback, costs=True)
 
 
 __all__ = [

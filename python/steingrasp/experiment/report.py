@@ -116,13 +116,14 @@ BAR_UNSEEN_MARGIN = 0.03
 
 
 def bar(summary: dict, shards: list[dict]) -> dict:
-    """For every hybrid variant (``hybrid``, ``hybrid:MODEL``): its overall mean, its unseen mean
-    and AS-ICP's on the same unseen groups, and whether each part of the bar is met."""
+    """For every hybrid variant (``hybrid``, ``hybrid+cost``, ``hybrid+fallback``, ..., with or
+    without ``:MODEL``; not the re-ranking baseline ``hybrid-metrics``): its overall mean, its
+    unseen mean and AS-ICP's on the same unseen groups, and whether each part of the bar is met."""
     split = {s["group_name"]: s["split"] for s in shards}
     out = {}
     base = summary.get("as-icp", {}).get("group_rates", {})
     for m, s in summary.items():
-        if m.partition(":")[0] != "hybrid":
+        if not m.partition(":")[0].startswith("hybrid") or m.startswith("hybrid-metrics"):
             continue
         rates = s["group_rates"]
         both = [g for g in rates if split.get(g) == "unseen" and g in base]
