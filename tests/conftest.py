@@ -51,4 +51,4 @@ def planned(request) -> tuple[np.ndarray, object]:
     import steingrasp
 
     cloud = load_example(*request.param)
-    return cloud, steingrasp.plan(cloud, seed=0, threads=2)
+    return cloud, steingrasp.plan(cloud, method="as-icp", seed=0, threads=2)

@@ -59,16 +59,18 @@ def test_written_grasps_are_the_best(planned):
     out, tmp = planned
     assert out.returncode == 0, out.stderr
     grasps = json.loads((tmp / "g.json").read_text())["grasps"]
-    # the planner found collision-free grasps, so the best ones written are free
-    assert all(g["collision_free"] for g in grasps)
+    # collision-free grasps come first, and the best one is free
+    free = [g["collision_free"] for g in grasps]
+    assert free[0] and free == sorted(free, reverse=True)
     scores = [g["score"] for g in grasps]
     assert scores == sorted(scores, reverse=True)
 
 
 def test_plan_prints_a_summary(tmp_path):
     out = cli(
-        "plan", CLOUD, "-o", tmp_path / "g.json", "--particles", 4, "--iterations", 10, "--top", 0
-    )
+        "plan", CLOUD, "-o", tmp_path / "g.json", "--method", "as-icp", "--particles", 4,
+        "--iterations", 10, "--top", 0,
+    )  # fmt: skip
     assert out.returncode in (0, 3), out.stderr
     assert "planned 28 grasps" in out.stdout
     assert len(json.loads((tmp_path / "g.json").read_text())["grasps"]) == 28

@@ -33,7 +33,9 @@ def grasp_states(mustard_cloud) -> np.ndarray:
     """The 6 best poses of a short plan on the mustard cloud, as (m, 7) states."""
     import steingrasp
 
-    gs = steingrasp.plan(mustard_cloud, particles=3, iterations=30, seed=4, threads=2)
+    gs = steingrasp.plan(
+        mustard_cloud, method="as-icp", particles=3, iterations=30, seed=4, threads=2
+    )
     return states_of(gs.poses[:6])
 
 

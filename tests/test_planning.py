@@ -79,21 +79,22 @@ def test_plan_ranking_and_fields(planned):
 
 def test_thread_count_does_not_change_the_plan(planned):
     cloud, two = planned
-    one = steingrasp.plan(cloud, seed=0, threads=1)
+    one = steingrasp.plan(cloud, method="as-icp", seed=0, threads=1)
     assert same_grasps(one, two)
-    other = steingrasp.plan(cloud, seed=1, threads=2)
+    other = steingrasp.plan(cloud, method="as-icp", seed=1, threads=2)
     assert not np.array_equal(other.poses, two.poses)
 
 
 def test_top(mustard_cloud):
-    top = steingrasp.plan(mustard_cloud, particles=4, iterations=20, top=3)
+    top = steingrasp.plan(mustard_cloud, method="as-icp", particles=4, iterations=20, top=3)
     assert len(top) == 3
-    assert len(steingrasp.plan(mustard_cloud, particles=4, iterations=20, top=0)) == 0
+    none = steingrasp.plan(mustard_cloud, method="as-icp", particles=4, iterations=20, top=0)
+    assert len(none) == 0
 
 
 def test_top_keeps_the_planner_ranking(mustard_cloud):
-    full = steingrasp.plan(mustard_cloud)
-    top = steingrasp.plan(mustard_cloud, top=5)
+    full = steingrasp.plan(mustard_cloud, method="as-icp")
+    top = steingrasp.plan(mustard_cloud, method="as-icp", top=5)
     assert full.collision_free[:5].all()
     assert top.collision_free.all()
     assert np.array_equal(top.poses, full.poses[:5])
@@ -114,8 +115,8 @@ def test_save_load_round_trip(planned, tmp_path):
 def test_plan_from_a_file_matches_the_array(tmp_path, mustard_cloud):
     path = tmp_path / "cloud.npy"
     np.save(path, mustard_cloud)
-    a = steingrasp.plan(path, particles=4, iterations=20)
-    b = steingrasp.plan(mustard_cloud, particles=4, iterations=20)
+    a = steingrasp.plan(path, method="as-icp", particles=4, iterations=20)
+    b = steingrasp.plan(mustard_cloud, method="as-icp", particles=4, iterations=20)
     assert same_grasps(a, b)
 
 
@@ -134,7 +135,7 @@ def test_large_cloud_is_downsampled():
         r = np.float32(0.035) + rng.normal(0, 0.0005, n).astype(np.float32)
         pts = np.stack([r * np.cos(a), r * np.sin(a), z], axis=1).astype(np.float64)
         before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-        gs = steingrasp.plan(pts, particles=8, iterations=20)
+        gs = steingrasp.plan(pts, method="as-icp", particles=8, iterations=20)
         after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         print(json.dumps({"meta": gs.meta, "n": len(gs), "free": int(gs.collision_free.sum()),
                           "rss_growth_kb": after - before}))
@@ -152,7 +153,9 @@ def test_large_cloud_is_downsampled():
 
 def test_one_point_cloud():
     try:
-        grasps = steingrasp.plan(np.array([[0.0, 0.0, 0.05]]), particles=2, iterations=5)
+        grasps = steingrasp.plan(
+            np.array([[0.0, 0.0, 0.05]]), method="as-icp", particles=2, iterations=5
+        )
     except ValueError:
         return
     assert isinstance(grasps, GraspSet) and len(grasps) == 14
@@ -194,7 +197,7 @@ def test_bad_input(cloud, kwargs, match):
     if cloud is None:
         cloud = np.random.default_rng(0).uniform(-0.05, 0.05, (100, 3))
     with pytest.raises(ValueError, match=match):
-        steingrasp.plan(cloud, **{"particles": 2, "iterations": 2, **kwargs})
+        steingrasp.plan(cloud, **{"method": "as-icp", "particles": 2, "iterations": 2, **kwargs})
 
 
 @pytest.mark.parametrize("name", ["missing.ply", "cloud.obj", "cloud", "folder.ply"])
@@ -207,9 +210,9 @@ def test_bad_path(tmp_path, name):
     elif name == "cloud":
         path.write_text("0 0 0\n")
     with pytest.raises(ValueError, match=name):
-        steingrasp.plan(path, particles=2, iterations=2)
+        steingrasp.plan(path, method="as-icp", particles=2, iterations=2)
     with pytest.raises(ValueError, match=name):
-        steingrasp.plan(str(path), particles=2, iterations=2)
+        steingrasp.plan(str(path), method="as-icp", particles=2, iterations=2)
 
 
 def test_impossible_approach_limit_does_not_hang():
@@ -217,7 +220,8 @@ def test_impossible_approach_limit_does_not_hang():
         "import numpy as np, steingrasp\n"
         "pts = np.random.default_rng(0).uniform(-0.05, 0.05, (100, 3))\n"
         "try:\n"
-        "    steingrasp.plan(pts, particles=2, iterations=2, max_approach_z=-2.0)\n"
+        "    steingrasp.plan(pts, method='as-icp', particles=2, iterations=2,\n"
+        "                    max_approach_z=-2.0)\n"
         "except ValueError as e:\n"
         "    print('ValueError', e)\n"
     )

@@ -14,8 +14,9 @@ from pathlib import Path
 def _cmd_plan(args: argparse.Namespace) -> int:
     from .grippers import load_description
     from .io import load_cloud
-    from .planning import METHODS, plan
+    from .planning import DEFAULT_METHOD, METHODS, plan
 
+    args.method = args.method or DEFAULT_METHOD
     if args.method not in METHODS:
         raise ValueError(f"unknown method {args.method!r}; available: {', '.join(METHODS)}")
 
@@ -257,6 +258,13 @@ def _bundled_groups():
     return out
 
 
+#: The methods of the committed experiment: both rounds of the data loop, every variant.
+EXPERIMENT_METHODS = (
+    "naive", "as-icp", "ebm:ycb_group", "hybrid-metrics:ycb_group", "hybrid:ycb_group",
+    "hybrid+cost:ycb_group", "hybrid:ycb_round2", "hybrid+cost:ycb_round2",
+    "hybrid+fallback:ycb_round2", "hybrid+cost+fallback:ycb_round2",
+)  # fmt: skip
+
 #: ``--quick``: a run small enough for CI (two bundled groups, two seeds, short plans).
 QUICK = {"groups": 2, "seeds": 2, "iterations": 30, "particles": 8}
 
@@ -320,8 +328,9 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--render", metavar="PNG", help="also draw the cloud and the best grasps")
     pl.add_argument(
         "--method",
-        default="as-icp",
-        help="as-icp (default), ebm, hybrid-metrics, hybrid or hybrid+cost",
+        default=None,
+        help="hybrid+cost+fallback (default), hybrid+fallback, hybrid+cost, hybrid, "
+        "hybrid-metrics, ebm or as-icp (no model)",
     )
     pl.add_argument(
         "--model",
@@ -434,7 +443,7 @@ def build_parser() -> argparse.ArgumentParser:
     xsub = ex.add_subparsers(dest="experiment_command", required=True)
     xr = xsub.add_parser("run", help="run (or resume) an experiment and write its report")
     xr.add_argument(
-        "--methods", default="naive,as-icp,ebm,hybrid-metrics,hybrid,hybrid+cost",
+        "--methods", default=",".join(EXPERIMENT_METHODS),
         help="comma-separated; METHOD:MODEL runs a learned method with another model",
     )  # fmt: skip
     xr.add_argument("--objects", default="all", help="bundled, train, unseen, all or YCB ids")

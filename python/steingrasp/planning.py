@@ -100,6 +100,9 @@ def _plan_as_icp(
     return result, {"svgd_s": t1 - t0, "ranking_s": t2 - t1}
 
 
+#: The method ``plan`` uses unless told otherwise: the experiment's best (``reports/experiment``):
+#: the hybrid with the task costs, AS-ICP's grasps as the fallback pool, the second-round model.
+DEFAULT_METHOD = "hybrid+cost+fallback"
 #: Method name -> planner: ``as-icp`` here, the learned ones from :mod:`steingrasp.hybrid`.
 METHODS: dict[str, Callable] = {"as-icp": _plan_as_icp}
 
@@ -115,7 +118,7 @@ _register_learned()
 
 def plan(
     cloud,
-    method: str = "as-icp",
+    method: str = DEFAULT_METHOD,
     gripper: str | Path = DEFAULT_GRIPPER,
     particles: int = DEFAULT_PARTICLES,
     iterations: int = DEFAULT_ITERATIONS,
@@ -138,7 +141,10 @@ def plan(
         The object's observed points, world frame (+z up), metres. Segment the object first:
         every point is treated as the object.
     method : str
-        One of :data:`METHODS` (``"as-icp"``).
+        One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"ebm"``,
+        ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"`` or
+        ``"hybrid+cost+fallback"`` (the default, :data:`DEFAULT_METHOD`). The learned methods take
+        ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path
         A bundled gripper name or a ``gripper.json``.
     particles : int

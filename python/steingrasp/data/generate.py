@@ -91,7 +91,8 @@ def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: i
     out_dir : path
         The dataset folder.
     plan_params : dict
-        Keyword arguments of :func:`steingrasp.plan` (``particles``, ``iterations``, ...).
+        Keyword arguments of :func:`steingrasp.plan` (``particles``, ``iterations``, ...);
+        ``method`` defaults to ``"as-icp"`` here.
     seed : int
         Planner seed.
     """
@@ -102,9 +103,9 @@ def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: i
     t0 = time.perf_counter()
     view = group.view()
     cam = view.camera_pose[:3, 3]
-    grasps = plan(
-        view.points, table_z=view.table_z, viewpoint=cam, seed=seed, threads=1, **plan_params
-    )
+    # Round 1 of the data loop labels AS-ICP's grasps; ``method`` in plan_params picks another.
+    params = {"method": "as-icp", **plan_params}
+    grasps = plan(view.points, table_z=view.table_z, viewpoint=cam, seed=seed, threads=1, **params)
     t1 = time.perf_counter()
     outcomes = sim.evaluate(view, grasps, workers=1)
     t2 = time.perf_counter()

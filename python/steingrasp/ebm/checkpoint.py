@@ -18,8 +18,9 @@ from .model import FEATURE, GRIPPER_POINTS, OBJECT_POINTS, EnergyModel, GraspEBM
 
 #: Format tag of a model's JSON config.
 MODEL_FORMAT = "steingrasp.ebm/1"
-#: The model shipped in ``assets/models/``.
-DEFAULT_MODEL = "ycb_group"
+#: The default of the models shipped in ``assets/models/``: ``ycb_round2``, trained on both rounds
+#: of the data loop (``ycb_group``: the first round, AS-ICP's grasps only).
+DEFAULT_MODEL = "ycb_round2"
 
 
 def model_paths(model: str | Path) -> tuple[Path, Path]:
