@@ -9,8 +9,7 @@
 use crate::cloud::ObjectCloud;
 use crate::gripper::Preshape;
 use crate::pose::{
-    contract, inverse_transform, quaternion, rotate, rotate_inv, rotate_inv_jacobian,
-    rotate_jacobian, translation, State, Vec3,
+    inverse_transform, quaternion, rotate, rotate_inv, translation, PoseGradient, State, Vec3,
 };
 
 /// Collision penalty and its gradient.
@@ -42,6 +41,7 @@ pub fn collision_penalty<'a>(
         penalty: 0.0,
         grad: [0.0; 7],
     };
+    let mut grad = PoseGradient::new(pose);
     // Outside the grid a point is at least `padding` away; when that exceeds the margin it
     // adds nothing, and skipping the lookup is the common case for a mini-batch.
     let skip_outside = margin < preshape.sdf_padding;
@@ -60,15 +60,7 @@ pub fn collision_penalty<'a>(
             let v = margin - d;
             out.penalty += v * v;
             // ∂d/∂t = −R ∇d ; ∂d/∂q = ∇d · ∂(Rᵀ rel)/∂q.
-            let coef = -2.0 * v;
-            let gt = -rotate(&q, &grad_local);
-            let gq = contract(&grad_local, &rotate_inv_jacobian(&q, &rel));
-            for k in 0..3 {
-                out.grad[k] += coef * gt[k];
-            }
-            for k in 0..4 {
-                out.grad[3 + k] += coef * gq[k];
-            }
+            grad.add_lookup(-2.0 * v, &grad_local, &rel);
         }
     }
     if let Some(z0) = table_z {
@@ -79,15 +71,11 @@ pub fn collision_penalty<'a>(
             if h < margin {
                 let e = margin - h;
                 out.penalty += e * e;
-                let coef = -2.0 * e;
-                out.grad[2] += coef;
-                let jac = rotate_jacobian(&q, v);
-                for k in 0..4 {
-                    out.grad[3 + k] += coef * jac[k].z;
-                }
+                grad.add_point(&Vec3::new(0.0, 0.0, -2.0 * e), v);
             }
         }
     }
+    out.grad = grad.state();
     out
 }
 

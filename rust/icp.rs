@@ -7,7 +7,7 @@
 //! Its gradient treats the correspondences as fixed, as ICP does.
 
 use crate::cloud::ObjectCloud;
-use crate::pose::{contract, quaternion, rotate_jacobian, transform, State, Vec3};
+use crate::pose::{transform, PoseGradient, State, Vec3};
 
 /// Parameters of the matching cost.
 #[derive(Clone, Copy, Debug)]
@@ -68,7 +68,7 @@ fn matching_cost_with(
     nearest: impl Fn(&Vec3) -> Option<(Vec3, f64)>,
 ) -> MatchResult {
     let n = batch.len().max(1) as f64;
-    let q = quaternion(pose);
+    let mut grad = PoseGradient::new(pose);
     let cut2 = params.cutoff * params.cutoff;
     let inv_l2 = 1.0 / (params.length_scale * params.length_scale);
     let mut out = MatchResult::default();
@@ -81,19 +81,13 @@ fn matching_cost_with(
             sum += d2;
             out.matched += 1;
             // ∂‖x − y‖²/∂x = 2 (x − y); chain through x = R(q) s + t.
-            let r = (x - y) * (2.0 * inv_l2 / n);
-            let gq = contract(&r, &rotate_jacobian(&q, s));
-            out.grad[0] += r.x;
-            out.grad[1] += r.y;
-            out.grad[2] += r.z;
-            for k in 0..4 {
-                out.grad[3 + k] += gq[k];
-            }
+            grad.add_point(&((x - y) * (2.0 * inv_l2 / n)), s);
         } else {
             sum += cut2;
         }
     }
     out.cost = sum * inv_l2 / n;
+    out.grad = grad.state();
     out
 }
 

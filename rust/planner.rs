@@ -16,9 +16,7 @@ use crate::error::{CoreError, Result};
 use crate::gripper::Gripper;
 use crate::icp::{matching_cost, matching_error, MatchParams};
 use crate::occlusion::Occlusion;
-use crate::pose::{
-    contract, quaternion, random_quaternion, rotate, rotate_jacobian, state, transform, State, Vec3,
-};
+use crate::pose::{random_quaternion, rotate, state, transform, PoseGradient, State, Vec3};
 use crate::svgd::{annealing, apply, direction, median_bandwidth, Adam, Kernel};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -377,16 +375,16 @@ impl SteinIcp {
                 let c =
                     collision_penalty(sample.into_iter(), pre, table_z, theta, p.collision_margin);
                 // Pull of the TCP towards the centroid: U_c = w ‖R tcp + t − c‖² / L².
-                let q = quaternion(theta);
+                let mut pull = PoseGradient::new(theta);
                 let r = (transform(theta, &gripper.tcp) - centroid) * (2.0 * inv_l2);
-                let gq = contract(&r, &rotate_jacobian(&q, &gripper.tcp));
+                pull.add_point(&r, &gripper.tcp);
+                let gc = pull.state();
                 let (mut matching, mut rest) = ([0.0; 7], [0.0; 7]);
                 for a in 0..7 {
-                    let gc = if a < 3 { r[a] } else { gq[a - 3] };
                     let go = occ.map_or(0.0, |o| o[a]);
                     matching[a] = p.match_weight * m.grad[a];
                     rest[a] =
-                        p.centroid_weight * gc + p.collision_weight * inv_l2 * (c.grad[a] + go);
+                        p.centroid_weight * gc[a] + p.collision_weight * inv_l2 * (c.grad[a] + go);
                 }
                 (matching, rest)
             })
@@ -684,23 +682,15 @@ fn occlusion_penalty<'a>(
     theta: &State,
     margin: f64,
 ) -> State {
-    let q = quaternion(theta);
-    let mut g = [0.0; 7];
+    let mut g = PoseGradient::new(theta);
     for s in points_local {
         let (b, dir) = occlusion.behind(&transform(theta, s));
         let v = b + margin;
         if v > 0.0 {
-            let r = dir * (2.0 * v);
-            let gq = contract(&r, &rotate_jacobian(&q, s));
-            for a in 0..3 {
-                g[a] += r[a];
-            }
-            for a in 0..4 {
-                g[3 + a] += gq[a];
-            }
+            g.add_point(&(dir * (2.0 * v)), s);
         }
     }
-    g
+    g.state()
 }
 
 /// Plans with AS-ICP over all preshapes of the gripper and returns the ranked grasps.

@@ -200,6 +200,58 @@ pub fn random_quaternion<R: Rng + ?Sized>(rng: &mut R) -> Quat {
     ]
 }
 
+/// Gradient with respect to a pose `θ = (t, q)` of a cost summed over hand-frame points.
+///
+/// For a point `x = R(q) s + t` whose cost has the world-frame gradient `r = ∂c/∂x`, the chain
+/// rule gives `∂c/∂t = r` and `∂c/∂q_k = r · ∂(R s)/∂q_k`; for a hand-frame lookup
+/// `l = R(q)ᵀ (x − t)` with gradient `g = ∂c/∂l`, `∂c/∂t = −R g` and `∂c/∂q_k = g · ∂(Rᵀ (x − t))/∂q_k`.
+/// Every pose cost of the crate (matching, centroid pull, occlusion, collision) sums these.
+pub struct PoseGradient {
+    q: Quat,
+    grad: State,
+}
+
+impl PoseGradient {
+    /// A zero gradient at the pose `pose`.
+    pub fn new(pose: &State) -> Self {
+        Self {
+            q: quaternion(pose),
+            grad: [0.0; 7],
+        }
+    }
+
+    /// Adds the term of a point `s_local` (hand frame) whose cost has world gradient `r`.
+    #[inline]
+    pub fn add_point(&mut self, r: &Vec3, s_local: &Vec3) {
+        let gq = contract(r, &rotate_jacobian(&self.q, s_local));
+        for k in 0..3 {
+            self.grad[k] += r[k];
+        }
+        for k in 0..4 {
+            self.grad[3 + k] += gq[k];
+        }
+    }
+
+    /// Adds `coef` times the term of a hand-frame lookup at `R(q)ᵀ rel`, `rel = x − t` (world
+    /// frame), whose value has the hand-frame gradient `g_local`.
+    #[inline]
+    pub fn add_lookup(&mut self, coef: f64, g_local: &Vec3, rel: &Vec3) {
+        let gt = -rotate(&self.q, g_local);
+        let gq = contract(g_local, &rotate_inv_jacobian(&self.q, rel));
+        for k in 0..3 {
+            self.grad[k] += coef * gt[k];
+        }
+        for k in 0..4 {
+            self.grad[3 + k] += coef * gq[k];
+        }
+    }
+
+    /// The summed gradient `(∂/∂t, ∂/∂q)`.
+    pub fn state(&self) -> State {
+        self.grad
+    }
+}
+
 /// Applies a pose to a point given in the hand frame: `R(q) p + t`.
 #[inline]
 pub fn transform(s: &State, p_local: &Vec3) -> Vec3 {
@@ -270,6 +322,36 @@ mod tests {
             );
             finite_difference_check(|q| rotate(q, &v), rotate_jacobian(&q, &v), &q);
             finite_difference_check(|q| rotate_inv(q, &v), rotate_inv_jacobian(&q, &v), &q);
+        }
+    }
+
+    #[test]
+    fn pose_gradient_matches_finite_differences() {
+        // Linear costs c(θ) = r · (R s + t) and c(θ) = coef · g · Rᵀ (x − t): their gradients
+        // are exactly what `add_point` and `add_lookup` sum.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        let pose = state(&Vec3::new(0.1, -0.2, 0.3), &random_quaternion(&mut rng));
+        let (r, s) = (Vec3::new(0.4, -0.7, 0.2), Vec3::new(0.05, 0.02, -0.09));
+        let (coef, g, x) = (-1.5, Vec3::new(-0.3, 0.8, 0.5), Vec3::new(0.2, 0.1, 0.4));
+        let cost = |th: &State| {
+            r.dot(&transform(th, &s))
+                + coef * g.dot(&rotate_inv(&quaternion(th), &(x - translation(th))))
+        };
+        let mut grad = PoseGradient::new(&pose);
+        grad.add_point(&r, &s);
+        grad.add_lookup(coef, &g, &(x - translation(&pose)));
+        let analytic = grad.state();
+        let h = 1e-6;
+        for k in 0..7 {
+            let (mut plus, mut minus) = (pose, pose);
+            plus[k] += h;
+            minus[k] -= h;
+            let fd = (cost(&plus) - cost(&minus)) / (2.0 * h);
+            assert!(
+                (fd - analytic[k]).abs() < 1e-7,
+                "{k}: fd {fd} vs {}",
+                analytic[k]
+            );
         }
     }
 
