@@ -90,6 +90,9 @@ def test_the_bar_compares_hybrid_and_as_icp_on_the_same_unseen_groups():
     assert b["hybrid"]["overall"] == pytest.approx(2.5 / 3) and b["hybrid"]["meets_overall"]
     assert b["hybrid"]["unseen"] == 0.75 and b["hybrid"]["as_icp_unseen"] == 0.25
     assert b["hybrid"]["unseen_groups"] == 2 and b["hybrid"]["meets_unseen"]
+    lo, hi = b["hybrid"]["overall_ci"]  # group rates 1, 0.5, 1: the mean's bootstrap range
+    assert 0.5 <= lo <= 2.5 / 3 <= hi <= 1.0 and lo < hi
+    assert b["hybrid"]["unseen_gain_ci"] == [0.5, 0.5]  # both paired gains are 0.5
     common = common_groups(summarise(shards), shards)
     assert common["groups"] == 1  # only group a was run by every method
     assert common["methods"]["hybrid"] == {"mean": 1.0, "by_split": {"unseen": 1.0}}

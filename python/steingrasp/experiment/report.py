@@ -115,10 +115,24 @@ BAR_OVERALL = 0.60
 BAR_UNSEEN_MARGIN = 0.03
 
 
+def bootstrap_ci(values, level: float = 0.95, draws: int = 4000, seed: int = 0) -> list[float]:
+    """Percentile bootstrap interval of the mean of ``values`` (resampled with replacement, a
+    fixed seed so that the report is reproducible); NaNs when there are no values."""
+    v = np.asarray(values, dtype=float)
+    if len(v) == 0:
+        return [float("nan"), float("nan")]
+    rng = np.random.default_rng(seed)
+    means = v[rng.integers(0, len(v), size=(draws, len(v)))].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return [float(lo), float(hi)]
+
+
 def bar(summary: dict, shards: list[dict]) -> dict:
     """For every hybrid variant (``hybrid``, ``hybrid+cost``, ``hybrid+fallback``, ..., with or
     without ``:MODEL``; not the re-ranking baseline ``hybrid-metrics``): its overall mean, its
-    unseen mean and AS-ICP's on the same unseen groups, and whether each part of the bar is met."""
+    unseen mean and AS-ICP's on the same unseen groups, and whether each part of the bar is met;
+    with 95 % bootstrap intervals over groups of the overall mean and of the paired unseen
+    difference (the groups are the unit that varies)."""
     split = {s["group_name"]: s["split"] for s in shards}
     out = {}
     base = summary.get("as-icp", {}).get("group_rates", {})
@@ -127,11 +141,13 @@ def bar(summary: dict, shards: list[dict]) -> dict:
             continue
         rates = s["group_rates"]
         both = [g for g in rates if split.get(g) == "unseen" and g in base]
-        row = {"overall": s["mean"], "meets_overall": s["mean"] >= BAR_OVERALL}
+        row = {"overall": s["mean"], "overall_ci": bootstrap_ci(list(rates.values())),
+               "meets_overall": s["mean"] >= BAR_OVERALL}  # fmt: skip
         if both:
             mine = float(np.mean([rates[g] for g in both]))
             theirs = float(np.mean([base[g] for g in both]))
             row |= {"unseen": mine, "as_icp_unseen": theirs, "unseen_groups": len(both),
+                    "unseen_gain_ci": bootstrap_ci([rates[g] - base[g] for g in both]),
                     "meets_unseen": mine - theirs >= BAR_UNSEEN_MARGIN}  # fmt: skip
         out[m] = row
     return out
@@ -178,13 +194,20 @@ def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: P
     if bars:
         lines += ["", f"## The bar: overall ≥ {BAR_OVERALL:.2f}, unseen ≥ AS-ICP + "
                   f"{BAR_UNSEEN_MARGIN:.2f}", "",
-                  "| method | overall | met | unseen | AS-ICP unseen (same groups) | met |",
-                  "|---|---:|---|---:|---:|---|"]  # fmt: skip
+                  "Intervals: 95 % bootstrap over groups (the unseen gain paired by group).", "",
+                  "| method | overall | 95 % | met | unseen | AS-ICP unseen (same groups) | "
+                  "gain 95 % | met |",
+                  "|---|---:|---|---|---:|---:|---|---|"]  # fmt: skip
+
+        def interval(ci):
+            return "–" if ci is None else f"{fmt(ci[0])}–{fmt(ci[1])}"
+
         for m, b in bars.items():
             yes = {True: "yes", False: "**no**", None: "–"}
             lines.append(
-                f"| {m} | {fmt(b['overall'])} | {yes[b['meets_overall']]} | "
-                f"{fmt(b.get('unseen'))} | {fmt(b.get('as_icp_unseen'))} | "
+                f"| {m} | {fmt(b['overall'])} | {interval(b['overall_ci'])} | "
+                f"{yes[b['meets_overall']]} | {fmt(b.get('unseen'))} | "
+                f"{fmt(b.get('as_icp_unseen'))} | {interval(b.get('unseen_gain_ci'))} | "
                 f"{yes[b.get('meets_unseen')]} |"
             )
     lines += ["", "## Timing (median per plan, seconds)", "", "| method | plan | stages |",
