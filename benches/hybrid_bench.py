@@ -33,7 +33,7 @@ print(time.perf_counter() - t0)
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
-    parser.add_argument("--methods", default="as-icp,hybrid,hybrid+cost+fallback")
+    parser.add_argument("--methods", default="as-icp,hybrid,hybrid+fallback,hybrid+cost")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     folders = sorted(p.parent for p in (asset_dir() / "objects").glob("*/views/*/view.json"))

@@ -329,7 +329,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "--method",
         default=None,
-        help="hybrid+cost+fallback (default), hybrid+fallback, hybrid+cost, hybrid, "
+        help="hybrid+fallback (default), hybrid+cost+fallback, hybrid+cost, hybrid, "
         "hybrid-metrics, ebm or as-icp (no model)",
     )
     pl.add_argument(

@@ -100,9 +100,10 @@ def _plan_as_icp(
     return result, {"svgd_s": t1 - t0, "ranking_s": t2 - t1}
 
 
-#: The method ``plan`` uses unless told otherwise: the experiment's best (``reports/experiment``):
-#: the hybrid with the task costs, AS-ICP's grasps as the fallback pool, the second-round model.
-DEFAULT_METHOD = "hybrid+cost+fallback"
+#: The method ``plan`` uses unless told otherwise: the experiment's best over all 440 groups
+#: (``reports/experiment``): the hybrid, AS-ICP's grasps as the fallback pool, the second-round
+#: model.
+DEFAULT_METHOD = "hybrid+fallback"
 #: Method name -> planner: ``as-icp`` here, the learned ones from :mod:`steingrasp.hybrid`.
 METHODS: dict[str, Callable] = {"as-icp": _plan_as_icp}
 
@@ -142,8 +143,8 @@ def plan(
         every point is treated as the object.
     method : str
         One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"ebm"``,
-        ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"`` or
-        ``"hybrid+cost+fallback"`` (the default, :data:`DEFAULT_METHOD`). The learned methods take
+        ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"`` (the default,
+        :data:`DEFAULT_METHOD`) or ``"hybrid+cost+fallback"``. The learned methods take
         ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path
         A bundled gripper name or a ``gripper.json``.
