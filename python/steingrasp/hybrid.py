@@ -218,9 +218,9 @@ def plan_hybrid_fallback(
     """``hybrid`` (``hybrid+cost`` with ``costs``); when none of its particles ends
     collision-free, AS-ICP's grasps over all preshapes join the pool, which is then ordered as the
     hybrid orders (collision-free first, then energy). The hybrid optimises one preshape, and the
-    energy's pull into the object leaves about a quarter of its plans without a collision-free
-    particle, whose top grasps then rarely hold; AS-ICP almost always has collision-free grasps
-    for the energy to choose from."""
+    energy's pull into the object leaves a fifth to a quarter of its plans without a collision-free
+    particle, whose top grasps hold less often (a third of them in the experiment); AS-ICP almost
+    always has collision-free grasps for the energy to choose from."""
     args = (cloud, gripper, table_z, centroid, params, threads, progress, viewpoint,
             occlusion_tolerance)  # fmt: skip
     result, timing = plan_learned(*args, use_matching=True, costs=costs)
