@@ -204,7 +204,8 @@ pub fn random_quaternion<R: Rng + ?Sized>(rng: &mut R) -> Quat {
 ///
 /// For a point `x = R(q) s + t` whose cost has the world-frame gradient `r = ∂c/∂x`, the chain
 /// rule gives `∂c/∂t = r` and `∂c/∂q_k = r · ∂(R s)/∂q_k`; for a hand-frame lookup
-/// `l = R(q)ᵀ (x − t)` with gradient `g = ∂c/∂l`, `∂c/∂t = −R g` and `∂c/∂q_k = g · ∂(Rᵀ (x − t))/∂q_k`.
+/// `l = R(q)ᵀ (x − t)` with gradient `g = ∂c/∂l`, `∂c/∂t = −R g` and
+/// `∂c/∂q_k = g · ∂(Rᵀ (x − t))/∂q_k`.
 /// Every pose cost of the crate (matching, centroid pull, occlusion, collision) sums these.
 pub struct PoseGradient {
     q: Quat,
