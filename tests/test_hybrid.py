@@ -22,6 +22,7 @@ LEARNED = (
     "hybrid+cost",
     "hybrid+fallback",
     "hybrid+cost+fallback",
+    "hybrid+rerank",
 )
 needs_model = pytest.mark.skipif(
     not model_paths("ycb_group")[0].is_file(), reason="no bundled model"
@@ -92,15 +93,17 @@ def test_learned_methods_flag_collisions_truthfully(method):
     free = g[g.collision_free]
     # The plain hybrids may end with no free particle (the energy pulls into the object); the
     # methods with AS-ICP's grasps in their pool have free grasps on this view.
-    if method in ("hybrid-metrics", "hybrid+fallback", "hybrid+cost+fallback"):
+    if method in ("hybrid-metrics", "hybrid+fallback", "hybrid+cost+fallback", "hybrid+rerank"):
         assert len(free) >= 1
     cloud = steingrasp.planning.prepare_cloud(view.points)
     for i in range(min(3, len(free))):
         assert geo.penetration(cloud, free.poses[i], free.widths[i]).max() < 1e-3
         assert geo.lowest_z(free.poses[i], free.widths[i]) > view.table_z - 1e-3
-    # Collision-free grasps come first and the scores agree with the order.
-    assert not np.any(np.diff(g.collision_free.astype(int)) > 0)
-    assert np.all(np.diff(g.scores[g.collision_free]) <= 1e-12)
+    # Collision-free grasps come first (hybrid+rerank: those its looser gate passes, score > 0)
+    # and the scores agree with the order.
+    first = g.scores > 0 if method == "hybrid+rerank" else g.collision_free
+    assert not np.any(np.diff(first.astype(int)) > 0)
+    assert np.all(np.diff(g.scores[first]) <= 1e-12)
     for key in ("ebm_load_s", "energy_s", "svgd_s", "total_s"):
         assert key in g.timing_s
 
@@ -134,15 +137,76 @@ def test_bad_hybrid_weights_are_clear_errors(name, value):
 
 
 @needs_model
-def test_fallback_adds_as_icp_grasps_only_when_no_particle_is_free():
+def small_plan(method: str, **extra):
+    """A short plan (4 particles, 10 iterations, seed 2) on the soup-can view."""
     view = soup_view()
-    kw = dict(table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], iterations=10,
-              particles=4, seed=2)  # fmt: skip
-    plain = steingrasp.plan(view.points, method="hybrid", **kw)
+    return steingrasp.plan(view.points, method=method, table_z=view.table_z,
+                           viewpoint=view.camera_pose[:3, 3], iterations=10, particles=4, seed=2,
+                           **extra)  # fmt: skip
+
+
+@needs_model
+def test_fallback_adds_as_icp_grasps_only_when_no_particle_is_free():
+    plain = small_plan("hybrid")
     assert plain.collision_free.any()
-    same = steingrasp.plan(view.points, method="hybrid+fallback", **kw)
+    same = small_plan("hybrid+fallback")
     assert np.array_equal(same.poses, plain.poses) and same.timing_s["fallback_s"] == 0.0
     # A clearance no grasp can keep: nothing is free, so AS-ICP's 7 x 4 grasps join the pool.
-    pooled = steingrasp.plan(view.points, method="hybrid+fallback", object_clearance=1.0, **kw)
+    pooled = small_plan("hybrid+fallback", object_clearance=1.0)
     assert len(pooled) == 4 + 7 * 4 and not pooled.collision_free.any()
     assert pooled.timing_s["fallback_s"] > 0 and np.all(np.diff(pooled.energies) >= 0)
+
+
+def gate_inputs(**over) -> dict:
+    """Three grasps that pass the rerank gate, with ``over`` replacing fields."""
+    d = {
+        "poses": np.tile([0.0, 0, 0, 1, 0, 0, 0], (3, 1)),
+        "table_clearance": np.full(3, 0.01),
+        "object_clearance": np.full(3, 0.002),
+        "occluded_depth": np.full(3, -np.inf),
+    }
+    return {**d, **over}
+
+
+def test_rerank_gate_tolerates_shallow_contact_but_not_the_table():
+    from steingrasp.hybrid import RERANK_OBJECT_TOLERANCE as TOL
+    from steingrasp.hybrid import RERANK_OCCLUSION_TOLERANCE as OCC
+    from steingrasp.hybrid import rerank_gate
+
+    assert rerank_gate(gate_inputs()).all()
+    oc = np.array([-0.5 * TOL, -2 * TOL, 0.0])
+    assert rerank_gate(gate_inputs(object_clearance=oc)).tolist() == [True, False, True]
+    tc = np.array([0.01, -0.001, 0.0])
+    assert rerank_gate(gate_inputs(table_clearance=tc)).tolist() == [True, False, False]
+    occ = np.array([0.5 * OCC, 2 * OCC, np.nan])  # NaN (nothing seen on the ray) passes
+    assert rerank_gate(gate_inputs(occluded_depth=occ)).tolist() == [True, False, True]
+    poses = gate_inputs()["poses"].copy()
+    poses[2, 0] = np.nan
+    assert rerank_gate(gate_inputs(poses=poses)).tolist() == [True, True, False]
+
+
+def test_rerank_orders_gated_grasps_first_by_the_weighted_energies():
+    from steingrasp.hybrid import _rerank
+
+    result = gate_inputs(object_clearance=np.array([0.002, -1.0, 0.002]), index=np.arange(3))
+    plan_e, other_e = np.array([0.0, -5.0, 1.0]), np.array([1.0, -5.0, 0.0])
+    # Equal weights tie 0 and 2; a heavier second model puts 2 first; 1 fails the gate.
+    heavy = _rerank(dict(result), [plan_e, other_e], [1.0, 3.0])
+    assert heavy["index"].tolist() == [2, 0, 1]
+    assert heavy["energy"].tolist() == [1.0, 0.0, -5.0]  # the plan model's energies
+    assert heavy["score"][2] == 0.0 and heavy["score"][0] > heavy["score"][1] > 0.0
+    light = _rerank(dict(result), [plan_e, other_e], [1.0, 0.2])
+    assert light["index"].tolist() == [0, 2, 1]
+
+
+@needs_model
+def test_rerank_reorders_the_pool_of_hybrid_fallback():
+    def key(g):
+        return sorted(map(tuple, np.round(g.poses.reshape(len(g), -1), 12)))
+
+    for extra in ({}, {"object_clearance": 1.0}):  # without and with AS-ICP's grasps
+        base = small_plan("hybrid+fallback", **extra)
+        re = small_plan("hybrid+rerank", **extra)
+        assert key(re) == key(base) and re.timing_s["rerank_s"] > 0
+    with pytest.raises(ValueError, match="rerank_model_weight"):
+        small_plan("hybrid+rerank", rerank_model_weight=-1.0)

@@ -262,7 +262,7 @@ def _bundled_groups():
 EXPERIMENT_METHODS = (
     "naive", "as-icp", "ebm:ycb_group", "hybrid-metrics:ycb_group", "hybrid:ycb_group",
     "hybrid+cost:ycb_group", "hybrid:ycb_round2", "hybrid+cost:ycb_round2",
-    "hybrid+fallback:ycb_round2", "hybrid+cost+fallback:ycb_round2",
+    "hybrid+fallback:ycb_round2", "hybrid+cost+fallback:ycb_round2", "hybrid+rerank:ycb_round2",
 )  # fmt: skip
 
 #: ``--quick``: a run small enough for CI (two bundled groups, two seeds, short plans).

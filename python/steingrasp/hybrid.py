@@ -11,6 +11,11 @@ orders by ``norm(energy) + norm(matching error)``).
 grasps as a fallback pool when no particle ends collision-free. ``hybrid+cost`` adds PartialError
 (penalises approaches near horizontal or from below) and PointInGrasp (rewards cloud points
 inside the closing region) to the energy.
+``hybrid+rerank`` is ``hybrid+fallback`` with another final order: the min–max normalised
+energies of two models (the plan's and :data:`RERANK_MODEL`) averaged, and instead of the strict
+collision flag first, a looser gate first (:func:`rerank_gate`): clear of the table, at most
+:data:`RERANK_OBJECT_TOLERANCE` into the observed points and :data:`RERANK_OCCLUSION_TOLERANCE`
+into the unseen space. The strict flag is still reported per grasp.
 """
 
 from __future__ import annotations
@@ -44,6 +49,21 @@ METRICS_ERROR_WEIGHT = 1.0
 PARTIAL_ERROR_WEIGHT = 1.0
 POINT_IN_GRASP_WEIGHT = 1.0
 PARTIAL_ERROR_ONSET = -0.5
+#: The re-ranking of ``hybrid+rerank``, chosen on fully labelled plans (``hybrid+fallback`` with
+#: ``ycb_round2``, planner seed 2000, not an experiment seed; every one of the pool's grasps
+#: lift-and-shaken, ``benches/rerank_pool.py``, ``reports/rerank/``): the top grasp held in 60 %
+#: of the 440 groups against 48 % for the strict flag first and one model. The strict flag
+#: rejects many grasps that hold: the finger hull is up to 6 mm fatter than MuJoCo's finger
+#: geoms, and the unseen space behind the surface is often empty.
+#: Second model of the ensemble and its weight against the plan's model (weight 1).
+RERANK_MODEL = "ycb_group"
+RERANK_MODEL_WEIGHT = 0.5
+#: Gate of the final order: table clearance above this (the core's default ``table_clearance``),
+RERANK_TABLE_CLEARANCE = 0.003
+#: hull at most this deep into the observed points (the core's clearance is the signed distance),
+RERANK_OBJECT_TOLERANCE = 0.005
+#: and at most this far into the unseen space beyond ``occlusion_tolerance``, metres.
+RERANK_OCCLUSION_TOLERANCE = 0.03
 
 
 @functools.lru_cache(maxsize=4)
@@ -88,6 +108,31 @@ def _reorder(result: dict, energy: np.ndarray, error_weight: float) -> dict:
     out = {k: np.asarray(v)[order] for k, v in result.items()}
     out["energy"] = energy[order]
     out["score"] = np.where(out["collision_free"], 1.0 - combined[order], 0.0)
+    return out
+
+
+def rerank_gate(result: dict) -> np.ndarray:
+    """``(m,)`` bool: the grasps that ``hybrid+rerank`` puts first (see the constants above);
+    a diverged (non-finite) pose never passes."""
+    poses = np.asarray(result["poses"], float)
+    occluded = np.asarray(result["occluded_depth"], float)  # −inf without a viewpoint
+    return (
+        np.isfinite(poses).all(axis=1)
+        & (np.asarray(result["table_clearance"], float) > RERANK_TABLE_CLEARANCE)
+        & (np.asarray(result["object_clearance"], float) > -RERANK_OBJECT_TOLERANCE)
+        & ~(occluded > RERANK_OCCLUSION_TOLERANCE)
+    )
+
+
+def _rerank(result: dict, energies: list[np.ndarray], weights: list[float]) -> dict:
+    """Result arrays ordered by :func:`rerank_gate` first, then by the weighted mean of the
+    min–max normalised ``energies``; ``energy`` keeps the plan's model (the first)."""
+    combined = sum(w * _norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
+    ok = rerank_gate(result)
+    order = np.lexsort((combined, ~ok))
+    out = {k: np.asarray(v)[order] for k, v in result.items() if k not in ("energy", "score")}
+    out["energy"] = np.asarray(energies[0])[order]
+    out["score"] = np.where(ok[order], 1.0 - combined[order], 0.0)
     return out
 
 
@@ -213,28 +258,43 @@ def plan_hybrid_metrics(
 
 def plan_hybrid_fallback(
     cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance,
-    *, costs: bool = False,
+    *, costs: bool = False, rerank: bool = False,
 ) -> tuple[dict, dict]:  # fmt: skip
     """``hybrid`` (``hybrid+cost`` with ``costs``); when none of its particles ends
     collision-free, AS-ICP's grasps over all preshapes join the pool, which is then ordered as the
     hybrid orders (collision-free first, then energy). The hybrid optimises one preshape, and the
     energy's pull into the object leaves a fifth to a quarter of its plans without a collision-free
     particle, whose top grasps hold less often (a third of them in the experiment); AS-ICP almost
-    always has collision-free grasps for the energy to choose from."""
+    always has collision-free grasps for the energy to choose from. With ``rerank`` the pool
+    (with or without the fallback) is ordered by :func:`_rerank` (``hybrid+rerank``)."""
+    params = dict(params)
+    rerank_model = params.pop("rerank_model", RERANK_MODEL)
+    rerank_weight = _pop_weight(params, "rerank_model_weight", RERANK_MODEL_WEIGHT)
     args = (cloud, gripper, table_z, centroid, params, threads, progress, viewpoint,
             occlusion_tolerance)  # fmt: skip
     result, timing = plan_learned(*args, use_matching=True, costs=costs)
     timing["fallback_s"] = 0.0
-    if np.asarray(result["collision_free"], bool).any():
-        return result, timing
+    pool = result
+    if not np.asarray(result["collision_free"], bool).any():
+        t0 = time.perf_counter()
+        error_weight = float(params.get("error_weight", ERROR_WEIGHT))
+        extra, _ = plan_hybrid_metrics(
+            *args[:4], {**params, "error_weight": error_weight}, *args[5:]
+        )
+        keys = [k for k in result if k in extra and k not in ("energy", "score")]
+        pool = {k: np.concatenate([np.asarray(result[k]), np.asarray(extra[k])]) for k in keys}
+        energy = np.concatenate([result["energy"], extra["energy"]])
+        pool = _reorder(pool, energy, error_weight)
+        timing["fallback_s"] = time.perf_counter() - t0
+    if not rerank:
+        return pool, timing
     t0 = time.perf_counter()
-    error_weight = float(params.get("error_weight", ERROR_WEIGHT))
-    extra, _ = plan_hybrid_metrics(*args[:4], {**params, "error_weight": error_weight}, *args[5:])
-    keys = [k for k in result if k in extra and k not in ("energy", "score")]
-    pool = {k: np.concatenate([np.asarray(result[k]), np.asarray(extra[k])]) for k in keys}
-    energy = np.concatenate([result["energy"], extra["energy"]])
-    timing["fallback_s"] = time.perf_counter() - t0
-    return _reorder(pool, energy, error_weight), timing
+    partner, _ = get_model(rerank_model)
+    poses = np.asarray(pool["poses"], float)
+    second = partner.energy(cloud, poses, np.asarray(pool["width"], float))
+    pool = _rerank(pool, [np.asarray(pool["energy"], float), second], [1.0, rerank_weight])
+    timing["rerank_s"] = time.perf_counter() - t0
+    return pool, timing
 
 
 def register(methods: dict) -> None:
@@ -245,6 +305,7 @@ def register(methods: dict) -> None:
     methods["hybrid+cost"] = functools.partial(plan_learned, use_matching=True, costs=True)
     methods["hybrid+fallback"] = plan_hybrid_fallback
     methods["hybrid+cost+fallback"] = functools.partial(plan_hybrid_fallback, costs=True)
+    methods["hybrid+rerank"] = functools.partial(plan_hybrid_fallback, rerank=True)
 
 
 __all__ = [
@@ -254,4 +315,5 @@ __all__ = [
     "plan_hybrid_metrics",
     "plan_learned",
     "register",
+    "rerank_gate",
 ]

@@ -144,7 +144,8 @@ def plan(
     method : str
         One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"ebm"``,
         ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"`` (the default,
-        :data:`DEFAULT_METHOD`) or ``"hybrid+cost+fallback"``. The learned methods take
+        :data:`DEFAULT_METHOD`), ``"hybrid+cost+fallback"`` or ``"hybrid+rerank"``
+        (:mod:`steingrasp.hybrid` says what each does). The learned methods take
         ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path
         A bundled gripper name or a ``gripper.json``.
@@ -181,9 +182,13 @@ def plan(
     Returns
     -------
     GraspSet
-        Best first: grasps that are collision-free and hold cloud points between the pads (at
-        least ``min_points_in_grasp``, default 10), then the other collision-free ones, then the
-        rest; each class by ascending matching error.
+        Best first. ``as-icp``: grasps that are collision-free and hold cloud points between the
+        pads (at least ``min_points_in_grasp``, default 10), then the other collision-free ones,
+        then the rest; each class by ascending matching error. The learned methods: collision-free
+        first, then by energy; ``hybrid+rerank``: the grasps its looser gate passes first
+        (:func:`steingrasp.hybrid.rerank_gate`), then by the two models' energies, so its top
+        grasp may be flagged ``collision_free = False`` (a contact of up to 5 mm, or a finger in
+        the unseen space).
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; available: {', '.join(METHODS)}")
