@@ -3,9 +3,10 @@
 Usage: ``python benches/hybrid_bench.py [--runs N] [--methods a,b,...] [--json PATH]``. On every
 bundled view (with its viewpoint), ``--runs`` plans of each method after one warm-up; prints the
 medians over views of the per-view median: overall time, the worst view, and for the learned
-methods the SVGD-with-ICP time, the energy and gradient time, the fallback time (``+fallback``)
-and the EBM loading time. All methods are timed in the same run. The EBM loading is measured in
-a fresh process (the first plan of a session pays it; later plans reuse the cached model).
+methods the SVGD-with-ICP time, the energy and gradient time, the fallback time (``+fallback``),
+the re-ranking time (``hybrid+rerank``) and the EBM loading time. All methods are timed in the
+same run. The EBM loading is measured in a fresh process (the first plan of a session pays it;
+later plans reuse the cached model).
 """
 
 from __future__ import annotations
@@ -33,12 +34,14 @@ print(time.perf_counter() - t0)
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
-    parser.add_argument("--methods", default="as-icp,hybrid,hybrid+fallback,hybrid+cost")
+    parser.add_argument(
+        "--methods", default="as-icp,hybrid,hybrid+fallback,hybrid+rerank,hybrid+cost"
+    )
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     folders = sorted(p.parent for p in (asset_dir() / "objects").glob("*/views/*/view.json"))
     rows = {m.strip(): [] for m in args.methods.split(",") if m.strip()}
-    names = ("svgd_s", "energy_s", "features_s", "ranking_s", "fallback_s")
+    names = ("svgd_s", "energy_s", "features_s", "ranking_s", "fallback_s", "rerank_s")
     stages = {m: {k: [] for k in names} for m in rows}
     for f in folders:
         v = View.load(f)

@@ -58,12 +58,13 @@ def test_plan_writes_grasps_and_picture(planned):
 def test_written_grasps_are_the_best(planned):
     out, tmp = planned
     assert out.returncode == 0, out.stderr
-    grasps = json.loads((tmp / "g.json").read_text())["grasps"]
-    # collision-free grasps come first, and the best one is free
-    free = [g["collision_free"] for g in grasps]
-    assert free[0] and free == sorted(free, reverse=True)
-    scores = [g["score"] for g in grasps]
-    assert scores == sorted(scores, reverse=True)
+    d = json.loads((tmp / "g.json").read_text())
+    assert d["method"] == "hybrid+rerank"  # the default
+    # The grasps that pass the default's gate come first (score > 0), best first; the strict
+    # collision flag is reported per grasp.
+    scores = [g["score"] for g in d["grasps"]]
+    assert scores[0] > 0 and scores == sorted(scores, reverse=True)
+    assert all(isinstance(g["collision_free"], bool) for g in d["grasps"])
 
 
 def test_plan_prints_a_summary(tmp_path):
@@ -167,3 +168,21 @@ def test_evaluate_bad_scene_is_one_line(planned):
     out = cli("evaluate", "--grasps", str(grasps_json), "--scene", "/nonexistent/mesh.stl")
     assert out.returncode != 0
     assert_one_line_error(out)
+
+
+def test_train_keeps_to_the_training_objects(tmp_path):
+    # data/ycb_pool holds unseen objects too; by default training must not see them.
+    from steingrasp.assets import asset_dir
+    from steingrasp.objects import load_split
+
+    pool = asset_dir().parent / "data" / "ycb_pool"
+    unseen = load_split()["unseen"][0]
+    shard = next(pool.glob(f"{unseen}__*.npz"), None)
+    if shard is None:
+        pytest.skip("no data/ycb_pool in this checkout")
+    (tmp_path / shard.name).write_bytes(shard.read_bytes())
+    line = assert_one_line_error(
+        cli("train", "--data", tmp_path, "--out", tmp_path / "m.safetensors")
+    )
+    assert "no shard of the objects 'train'" in line
+    assert not (tmp_path / "m.safetensors").exists()

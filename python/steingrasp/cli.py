@@ -67,7 +67,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             print(
                 f"  #{i + 1}: tcp ({t[0]:+.3f}, {t[1]:+.3f}, {t[2]:+.3f}) m  width "
                 f"{kept.widths[i] * 1000:.1f} mm  score {kept.scores[i]:.3f}  "
-                f"{'collision-free' if kept.collision_free[i] else 'IN COLLISION'}"
+                f"{'collision-free' if kept.collision_free[i] else 'flagged by the strict check'}"
             )
     if args.render:
         from .viz import render_grasps
@@ -208,17 +208,24 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from .ebm.train import TrainConfig, train
     from .grippers import load_gripper
 
-    shards = merge_shards([s for folder in args.data for s in load_shards(folder)])
+    # Only the named objects: a folder may hold unseen objects too (data/ycb_pool does).
+    keep = set(_object_meshes(args.objects))
+    loaded = [s for folder in args.data for s in load_shards(folder)]
+    shards = merge_shards([s for s in loaded if s["meta"]["group"]["object"] in keep])
+    folders = ", ".join(map(str, args.data))
+    if not shards:
+        raise ValueError(f"no shard of the objects {args.objects!r} in {folders}")
     gripper = load_gripper(args.gripper)
     cfg = TrainConfig(
         variant=args.variant, epochs=args.epochs, batch=args.batch, lr=args.lr,
         weight_decay=args.weight_decay, seed=args.seed,
     )  # fmt: skip
     if not args.quiet:
-        print(f"{len(shards)} shards from {', '.join(map(str, args.data))}; variant {cfg.variant}, "
-              f"{cfg.epochs} epochs")  # fmt: skip
+        print(f"{len(shards)} groups ({args.objects}) from {folders}; "
+              f"variant {cfg.variant}, {cfg.epochs} epochs")  # fmt: skip
     result = train(shards, gripper, cfg, progress=not args.quiet)
-    config = {"gripper": gripper.name, "data": [str(d) for d in args.data], **result.summary}
+    config = {"gripper": gripper.name, "data": [str(d) for d in args.data],
+              "objects": args.objects, **result.summary}  # fmt: skip
     path = save_model(args.out, result.ebm.model, result.ebm.gripper_points.numpy(),
                       result.ebm.widths, config)  # fmt: skip
     history = Path(args.out).with_suffix(".history.json")
@@ -329,8 +336,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "--method",
         default=None,
-        help="hybrid+fallback (default), hybrid+cost+fallback, hybrid+cost, hybrid, "
-        "hybrid-metrics, ebm or as-icp (no model)",
+        help="hybrid+rerank (default), hybrid+fallback, hybrid+cost+fallback, hybrid+cost, "
+        "hybrid, hybrid-metrics, ebm or as-icp (no model)",
     )
     pl.add_argument(
         "--model",
@@ -418,6 +425,10 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument(
         "--data", type=Path, nargs="+", default=[Path("data/ycb_train")],
         help="dataset folders (several: the shards of one group are merged)",
+    )  # fmt: skip
+    tr.add_argument(
+        "--objects", default="train",
+        help="train only on these objects' shards: train (default), unseen, all or YCB ids",
     )  # fmt: skip
     tr.add_argument("--out", type=Path, default=Path("out/model.safetensors"))
     tr.add_argument("--variant", choices=("raw", "balanced", "localized", "group"), default="group")

@@ -101,9 +101,9 @@ def _plan_as_icp(
 
 
 #: The method ``plan`` uses unless told otherwise: the experiment's best over all 440 groups
-#: (``reports/experiment``): the hybrid, AS-ICP's grasps as the fallback pool, the second-round
-#: model.
-DEFAULT_METHOD = "hybrid+fallback"
+#: (``reports/experiment``): the hybrid with AS-ICP's grasps as the fallback pool, the
+#: second-round model, and the final order of two models behind a looser collision gate.
+DEFAULT_METHOD = "hybrid+rerank"
 #: Method name -> planner: ``as-icp`` here, the learned ones from :mod:`steingrasp.hybrid`.
 METHODS: dict[str, Callable] = {"as-icp": _plan_as_icp}
 
@@ -143,9 +143,9 @@ def plan(
         every point is treated as the object.
     method : str
         One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"ebm"``,
-        ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"`` (the default,
-        :data:`DEFAULT_METHOD`), ``"hybrid+cost+fallback"`` or ``"hybrid+rerank"``
-        (:mod:`steingrasp.hybrid` says what each does). The learned methods take
+        ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"``,
+        ``"hybrid+cost+fallback"`` or ``"hybrid+rerank"`` (the default, :data:`DEFAULT_METHOD`);
+        :mod:`steingrasp.hybrid` says what each does. The learned methods take
         ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path
         A bundled gripper name or a ``gripper.json``.
