@@ -178,6 +178,7 @@ def test_rerank_gate_tolerates_shallow_contact_but_not_the_table():
     assert rerank_gate(gate_inputs(object_clearance=oc)).tolist() == [True, False, True]
     tc = np.array([0.01, -0.001, 0.0])
     assert rerank_gate(gate_inputs(table_clearance=tc)).tolist() == [True, False, False]
+    assert not rerank_gate(gate_inputs(), table_clearance=0.02).any()  # a plan's own clearance
     occ = np.array([0.5 * OCC, 2 * OCC, np.nan])  # NaN (nothing seen on the ray) passes
     assert rerank_gate(gate_inputs(occluded_depth=occ)).tolist() == [True, False, True]
     poses = gate_inputs()["poses"].copy()

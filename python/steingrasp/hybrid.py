@@ -58,7 +58,8 @@ PARTIAL_ERROR_ONSET = -0.5
 #: Second model of the ensemble and its weight against the plan's model (weight 1).
 RERANK_MODEL = "ycb_group"
 RERANK_MODEL_WEIGHT = 0.5
-#: Gate of the final order: table clearance above this (the core's default ``table_clearance``),
+#: Gate of the final order: table clearance above this (the core's default ``table_clearance``;
+#: a plan's own ``table_clearance`` replaces it),
 RERANK_TABLE_CLEARANCE = 0.003
 #: hull at most this deep into the observed points (the core's clearance is the signed distance),
 RERANK_OBJECT_TOLERANCE = 0.005
@@ -111,24 +112,27 @@ def _reorder(result: dict, energy: np.ndarray, error_weight: float) -> dict:
     return out
 
 
-def rerank_gate(result: dict) -> np.ndarray:
+def rerank_gate(result: dict, table_clearance: float = RERANK_TABLE_CLEARANCE) -> np.ndarray:
     """``(m,)`` bool: the grasps that ``hybrid+rerank`` puts first (see the constants above);
     a diverged (non-finite) pose never passes."""
     poses = np.asarray(result["poses"], float)
     occluded = np.asarray(result["occluded_depth"], float)  # −inf without a viewpoint
     return (
         np.isfinite(poses).all(axis=1)
-        & (np.asarray(result["table_clearance"], float) > RERANK_TABLE_CLEARANCE)
+        & (np.asarray(result["table_clearance"], float) > table_clearance)
         & (np.asarray(result["object_clearance"], float) > -RERANK_OBJECT_TOLERANCE)
         & ~(occluded > RERANK_OCCLUSION_TOLERANCE)
     )
 
 
-def _rerank(result: dict, energies: list[np.ndarray], weights: list[float]) -> dict:
+def _rerank(
+    result: dict, energies: list[np.ndarray], weights: list[float],
+    table_clearance: float = RERANK_TABLE_CLEARANCE,
+) -> dict:  # fmt: skip
     """Result arrays ordered by :func:`rerank_gate` first, then by the weighted mean of the
     min–max normalised ``energies``; ``energy`` keeps the plan's model (the first)."""
     combined = sum(w * _norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
-    ok = rerank_gate(result)
+    ok = rerank_gate(result, table_clearance)
     order = np.lexsort((combined, ~ok))
     out = {k: np.asarray(v)[order] for k, v in result.items() if k not in ("energy", "score")}
     out["energy"] = np.asarray(energies[0])[order]
@@ -292,7 +296,8 @@ def plan_hybrid_fallback(
     partner, _ = get_model(rerank_model)
     poses = np.asarray(pool["poses"], float)
     second = partner.energy(cloud, poses, np.asarray(pool["width"], float))
-    pool = _rerank(pool, [np.asarray(pool["energy"], float), second], [1.0, rerank_weight])
+    table = float(params.get("table_clearance", RERANK_TABLE_CLEARANCE))
+    pool = _rerank(pool, [np.asarray(pool["energy"], float), second], [1.0, rerank_weight], table)
     timing["rerank_s"] = time.perf_counter() - t0
     return pool, timing
 
