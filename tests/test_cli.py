@@ -184,5 +184,7 @@ def test_train_keeps_to_the_training_objects(tmp_path):
     line = assert_one_line_error(
         cli("train", "--data", tmp_path, "--out", tmp_path / "m.safetensors")
     )
-    assert "no shard of the objects 'train'" in line
+    assert "no shard of the objects (all but the unseen split)" in line
+    line = assert_one_line_error(cli("train", "--data", tmp_path, "--objects", "train,013_apple"))
+    assert "no shard of the objects (train,013_apple)" in line
     assert not (tmp_path / "m.safetensors").exists()

@@ -160,10 +160,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _object_meshes(spec: str) -> dict[str, Path]:
-    """``{id: mesh}`` for a comma-separated list of YCB ids and the names ``train``, ``unseen``
-    and ``all`` (both splits), in the order given, each object once."""
-    from .objects import load_split, ycb_mesh
+def _object_ids(spec: str) -> list[str]:
+    """Object ids of a comma-separated list of ids and the names ``train``, ``unseen`` and
+    ``all`` (both splits), in the order given, each object once."""
+    from .objects import load_split
 
     split = load_split()
     named = {"train": split["train"], "unseen": split["unseen"]}
@@ -171,7 +171,14 @@ def _object_meshes(spec: str) -> dict[str, Path]:
     ids = [
         i for tok in spec.split(",") if tok.strip() for i in named.get(tok.strip(), [tok.strip()])
     ]
-    return {i: ycb_mesh(i) for i in dict.fromkeys(ids)}
+    return list(dict.fromkeys(ids))
+
+
+def _object_meshes(spec: str) -> dict[str, Path]:
+    """``{id: mesh}`` of :func:`_object_ids` (YCB ids)."""
+    from .objects import ycb_mesh
+
+    return {i: ycb_mesh(i) for i in _object_ids(spec)}
 
 
 def _cmd_data_generate(args: argparse.Namespace) -> int:
@@ -207,25 +214,34 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from .ebm import save_model
     from .ebm.train import TrainConfig, train
     from .grippers import load_gripper
+    from .objects import load_split
 
-    # Only the named objects: a folder may hold unseen objects too (data/ycb_pool does).
-    keep = set(_object_meshes(args.objects))
+    # A folder may hold the unseen objects too (data/ycb_pool does): they stay out unless named.
+    # Object ids only, no meshes, so datasets of other (non-YCB) objects train as they are.
+    unseen = set(load_split()["unseen"])
+    keep = None if args.objects is None else set(_object_ids(args.objects))
+
+    def wanted(shard: dict) -> bool:
+        name = shard["meta"]["group"]["object"]
+        return name not in unseen if keep is None else name in keep
+
     loaded = [s for folder in args.data for s in load_shards(folder)]
-    shards = merge_shards([s for s in loaded if s["meta"]["group"]["object"] in keep])
+    shards = merge_shards([s for s in loaded if wanted(s)])
     folders = ", ".join(map(str, args.data))
+    chosen = args.objects or "all but the unseen split"
     if not shards:
-        raise ValueError(f"no shard of the objects {args.objects!r} in {folders}")
+        raise ValueError(f"no shard of the objects ({chosen}) in {folders}")
     gripper = load_gripper(args.gripper)
     cfg = TrainConfig(
         variant=args.variant, epochs=args.epochs, batch=args.batch, lr=args.lr,
         weight_decay=args.weight_decay, seed=args.seed,
     )  # fmt: skip
     if not args.quiet:
-        print(f"{len(shards)} groups ({args.objects}) from {folders}; "
+        print(f"{len(shards)} groups ({chosen}) from {folders}; "
               f"variant {cfg.variant}, {cfg.epochs} epochs")  # fmt: skip
     result = train(shards, gripper, cfg, progress=not args.quiet)
     config = {"gripper": gripper.name, "data": [str(d) for d in args.data],
-              "objects": args.objects, **result.summary}  # fmt: skip
+              "objects": chosen, **result.summary}  # fmt: skip
     path = save_model(args.out, result.ebm.model, result.ebm.gripper_points.numpy(),
                       result.ebm.widths, config)  # fmt: skip
     history = Path(args.out).with_suffix(".history.json")
@@ -427,8 +443,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="dataset folders (several: the shards of one group are merged)",
     )  # fmt: skip
     tr.add_argument(
-        "--objects", default="train",
-        help="train only on these objects' shards: train (default), unseen, all or YCB ids",
+        "--objects", default=None,
+        help="train only on these objects' shards: train, unseen, all or object ids "
+        "(default: every object but the unseen split's)",
     )  # fmt: skip
     tr.add_argument("--out", type=Path, default=Path("out/model.safetensors"))
     tr.add_argument("--variant", choices=("raw", "balanced", "localized", "group"), default="group")
