@@ -188,3 +188,11 @@ def test_train_keeps_to_the_training_objects(tmp_path):
     line = assert_one_line_error(cli("train", "--data", tmp_path, "--objects", "train,013_apple"))
     assert "no shard of the objects (train,013_apple)" in line
     assert not (tmp_path / "m.safetensors").exists()
+
+
+def test_train_refuses_a_bad_out_path_before_training(tmp_path):
+    # An --out without .safetensors once failed only after the whole training run.
+    line = assert_one_line_error(
+        cli("train", "--data", tmp_path / "missing", "--out", tmp_path / "model")
+    )
+    assert "--out must end in .safetensors" in line

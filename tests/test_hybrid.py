@@ -209,5 +209,25 @@ def test_rerank_reorders_the_pool_of_hybrid_fallback():
         base = small_plan("hybrid+fallback", **extra)
         re = small_plan("hybrid+rerank", **extra)
         assert key(re) == key(base) and re.timing_s["rerank_s"] > 0
-    with pytest.raises(ValueError, match="rerank_model_weight"):
-        small_plan("hybrid+rerank", rerank_model_weight=-1.0)
+    with pytest.raises(ValueError, match="weight of ycb_group must be finite"):
+        small_plan("hybrid+rerank", rerank_models=[("ycb_group", -1.0)])
+    with pytest.raises(ValueError, match="at least one model"):
+        small_plan("hybrid+rerank", rerank_models=[])
+    with pytest.raises(ValueError, match="pairs"):
+        small_plan("hybrid+rerank", rerank_models=["ycb_group"])
+
+
+@needs_model
+def test_rerank3_orders_the_same_pool_by_three_models():
+    # Same seed, same particles: the third model changes only the order.
+    two = small_plan("hybrid+rerank")
+    three = small_plan("hybrid+rerank3")
+    assert sorted(map(tuple, np.round(three.poses.reshape(len(three), -1), 12))) == sorted(
+        map(tuple, np.round(two.poses.reshape(len(two), -1), 12))
+    )
+    # Giving hybrid+rerank the same partners reproduces hybrid+rerank3's order exactly.
+    from steingrasp.hybrid import RERANK3_MODELS
+
+    same = small_plan("hybrid+rerank", rerank_models=list(RERANK3_MODELS))
+    assert np.array_equal(same.poses, three.poses)
+    assert np.array_equal(same.scores, three.scores)

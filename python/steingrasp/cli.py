@@ -216,6 +216,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from .grippers import load_gripper
     from .objects import load_split
 
+    # Checked before minutes of training, not after them.
+    if Path(args.out).suffix != ".safetensors":
+        raise ValueError(f"--out must end in .safetensors, got {args.out}")
     # A folder may hold the unseen objects too (data/ycb_pool does): they stay out unless named.
     # Object ids only, no meshes, so datasets of other (non-YCB) objects train as they are.
     unseen = set(load_split()["unseen"])
@@ -286,6 +289,7 @@ EXPERIMENT_METHODS = (
     "naive", "as-icp", "ebm:ycb_group", "hybrid-metrics:ycb_group", "hybrid:ycb_group",
     "hybrid+cost:ycb_group", "hybrid:ycb_round2", "hybrid+cost:ycb_round2",
     "hybrid+fallback:ycb_round2", "hybrid+cost+fallback:ycb_round2", "hybrid+rerank:ycb_round2",
+    "hybrid+rerank3:ycb_round2",
 )  # fmt: skip
 
 #: ``--quick``: a run small enough for CI (two bundled groups, two seeds, short plans).
@@ -352,8 +356,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "--method",
         default=None,
-        help="hybrid+rerank (default), hybrid+fallback, hybrid+cost+fallback, hybrid+cost, "
-        "hybrid, hybrid-metrics, ebm or as-icp (no model)",
+        help="hybrid+rerank (default), hybrid+rerank3, hybrid+fallback, hybrid+cost+fallback, "
+        "hybrid+cost, hybrid, hybrid-metrics, ebm or as-icp (no model)",
     )
     pl.add_argument(
         "--model",

@@ -15,7 +15,9 @@ inside the closing region) to the energy.
 energies of two models (the plan's and :data:`RERANK_MODEL`) averaged, and instead of the strict
 collision flag first, a looser gate first (:func:`rerank_gate`): clear of the table, at most
 :data:`RERANK_OBJECT_TOLERANCE` into the observed points and :data:`RERANK_OCCLUSION_TOLERANCE`
-into the unseen space. The strict flag is still reported per grasp.
+into the unseen space. The strict flag is still reported per grasp. ``hybrid+rerank3`` is the
+same with three models in the mean (:data:`RERANK3_MODELS`): the plan's, the third-round model
+and the first-round one.
 """
 
 from __future__ import annotations
@@ -58,6 +60,13 @@ PARTIAL_ERROR_ONSET = -0.5
 #: Second model of the ensemble and its weight against the plan's model (weight 1).
 RERANK_MODEL = "ycb_group"
 RERANK_MODEL_WEIGHT = 0.5
+#: The other models of ``hybrid+rerank``'s ensemble, ``(model, weight)`` pairs.
+RERANK_MODELS = ((RERANK_MODEL, RERANK_MODEL_WEIGHT),)
+#: ``hybrid+rerank3``: the third-round model ``ycb_round3`` (trained on the pool's training
+#: objects too) joins at the plan model's weight. On the pool's groups that model never saw
+#: (144 unseen, 44 of its validation groups) the top grasp held in 63.9 % against 62.2 %
+#: (``benches/rerank_pool.py``), flat between weights 0.5 and 1.
+RERANK3_MODELS = (("ycb_round3", 1.0), (RERANK_MODEL, RERANK_MODEL_WEIGHT))
 #: Gate of the final order: table clearance above this (the core's default ``table_clearance``;
 #: a plan's own ``table_clearance`` replaces it),
 RERANK_TABLE_CLEARANCE = 0.003
@@ -91,6 +100,21 @@ def _pop_weight(params: dict, name: str, default: float) -> float:
     if not (np.isfinite(value) and value >= 0):
         raise ValueError(f"{name} must be finite and >= 0, got {value}")
     return value
+
+
+def _rerank_models(pairs) -> tuple:
+    """``pairs`` of (model, weight) as a tuple; ValueError on an empty list, a malformed pair
+    or a weight that is not finite and >= 0."""
+    try:
+        out = tuple((str(m), float(w)) for m, w in pairs)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"rerank_models must be (model, weight) pairs, got {pairs!r}") from e
+    if not out:
+        raise ValueError("rerank_models must name at least one model")
+    for name, w in out:
+        if not (np.isfinite(w) and w >= 0):
+            raise ValueError(f"rerank_models weight of {name} must be finite and >= 0, got {w}")
+    return out
 
 
 def _norm01(x: np.ndarray) -> np.ndarray:
@@ -262,18 +286,19 @@ def plan_hybrid_metrics(
 
 def plan_hybrid_fallback(
     cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance,
-    *, costs: bool = False, rerank: bool = False,
+    *, costs: bool = False, rerank: tuple = (),
 ) -> tuple[dict, dict]:  # fmt: skip
     """``hybrid`` (``hybrid+cost`` with ``costs``); when none of its particles ends
     collision-free, AS-ICP's grasps over all preshapes join the pool, which is then ordered as the
     hybrid orders (collision-free first, then energy). The hybrid optimises one preshape, and the
     energy's pull into the object leaves a fifth to a quarter of its plans without a collision-free
     particle, whose top grasps hold less often (a third of them in the experiment); AS-ICP almost
-    always has collision-free grasps for the energy to choose from. With ``rerank`` the pool
-    (with or without the fallback) is ordered by :func:`_rerank` (``hybrid+rerank``)."""
+    always has collision-free grasps for the energy to choose from. With ``rerank``, ``(model,
+    weight)`` pairs of the ensemble beside the plan's model (weight 1; ``params["rerank_models"]``
+    replaces them), the pool (with or without the fallback) is ordered by :func:`_rerank`
+    (``hybrid+rerank``, ``hybrid+rerank3``)."""
     params = dict(params)
-    rerank_model = params.pop("rerank_model", RERANK_MODEL)
-    rerank_weight = _pop_weight(params, "rerank_model_weight", RERANK_MODEL_WEIGHT)
+    partners = _rerank_models(params.pop("rerank_models", rerank)) if rerank else ()
     args = (cloud, gripper, table_z, centroid, params, threads, progress, viewpoint,
             occlusion_tolerance)  # fmt: skip
     result, timing = plan_learned(*args, use_matching=True, costs=costs)
@@ -293,11 +318,13 @@ def plan_hybrid_fallback(
     if not rerank:
         return pool, timing
     t0 = time.perf_counter()
-    partner, _ = get_model(rerank_model)
     poses = np.asarray(pool["poses"], float)
-    second = partner.energy(cloud, poses, np.asarray(pool["width"], float))
+    widths = np.asarray(pool["width"], float)
+    energies = [np.asarray(pool["energy"], float)]
+    energies += [get_model(name)[0].energy(cloud, poses, widths) for name, _ in partners]
+    weights = [1.0] + [w for _, w in partners]
     table = float(params.get("table_clearance", RERANK_TABLE_CLEARANCE))
-    pool = _rerank(pool, [np.asarray(pool["energy"], float), second], [1.0, rerank_weight], table)
+    pool = _rerank(pool, energies, weights, table)
     timing["rerank_s"] = time.perf_counter() - t0
     return pool, timing
 
@@ -310,7 +337,8 @@ def register(methods: dict) -> None:
     methods["hybrid+cost"] = functools.partial(plan_learned, use_matching=True, costs=True)
     methods["hybrid+fallback"] = plan_hybrid_fallback
     methods["hybrid+cost+fallback"] = functools.partial(plan_hybrid_fallback, costs=True)
-    methods["hybrid+rerank"] = functools.partial(plan_hybrid_fallback, rerank=True)
+    methods["hybrid+rerank"] = functools.partial(plan_hybrid_fallback, rerank=RERANK_MODELS)
+    methods["hybrid+rerank3"] = functools.partial(plan_hybrid_fallback, rerank=RERANK3_MODELS)
 
 
 __all__ = [

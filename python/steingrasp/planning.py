@@ -144,7 +144,8 @@ def plan(
     method : str
         One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"ebm"``,
         ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"``,
-        ``"hybrid+cost+fallback"`` or ``"hybrid+rerank"`` (the default, :data:`DEFAULT_METHOD`);
+        ``"hybrid+cost+fallback"``, ``"hybrid+rerank"`` (the default, :data:`DEFAULT_METHOD`) or
+        ``"hybrid+rerank3"``;
         :mod:`steingrasp.hybrid` says what each does. The learned methods take
         ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path
@@ -186,9 +187,9 @@ def plan(
         pads (at least ``min_points_in_grasp``, default 10), then the other collision-free ones,
         then the rest; each class by ascending matching error. The learned methods: collision-free
         first, then by energy; ``hybrid+rerank``: the grasps its looser gate passes first
-        (:func:`steingrasp.hybrid.rerank_gate`), then by the two models' energies, so its top
-        grasp may be flagged ``collision_free = False`` (a contact of up to 5 mm, or a finger in
-        the unseen space).
+        (:func:`steingrasp.hybrid.rerank_gate`), then by two models' energies (three for
+        ``hybrid+rerank3``), so its top grasp may be flagged ``collision_free = False`` (a
+        contact of up to 5 mm, or a finger in the unseen space).
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; available: {', '.join(METHODS)}")
