@@ -12,6 +12,10 @@ below and reads the label of the grasp it puts first. Writes ``rerank.json`` and
 (per order: mean top-grasp success over all groups, training and unseen objects, outcome counts).
 Orders only re-sort a fixed pool, so the differences are the orders' alone; one planner seed
 per group, so expect about ±2.4 points of noise on 440 groups.
+
+The third-round model (``--third``, ``ycb_round3``) was trained on this pool's training
+objects, so the column "not seen by round 3" (the unseen objects and that model's validation
+groups) is the only fair one for the orders that use it.
 """
 
 from __future__ import annotations
@@ -24,9 +28,11 @@ from pathlib import Path
 import numpy as np
 from steingrasp import _core
 from steingrasp.data.shards import load_shard
+from steingrasp.ebm.checkpoint import model_paths
 from steingrasp.grasps import tq_from_pose
 from steingrasp.grippers import load_gripper
 from steingrasp.hybrid import (
+    RERANK3_MODELS,
     RERANK_MODEL,
     RERANK_MODEL_WEIGHT,
     _norm01,
@@ -43,8 +49,9 @@ from tqdm import tqdm
 FIELDS = ("object_clearance", "table_clearance", "occluded_depth", "collision_free")
 
 
-def score_group(shard: dict, gripper, plan_model, rerank_model) -> dict:
-    """Per-grasp arrays of one pool shard: labels, reasons, core fields and both energies."""
+def score_group(shard: dict, gripper, plan_model, rerank_model, third_model=None) -> dict:
+    """Per-grasp arrays of one pool shard: labels, reasons, core fields and the models'
+    energies (``energy``: the plan's, ``energy_rerank``, ``energy_third`` when given)."""
     cloud = shard["cloud"].astype(float)
     t, q = tq_from_pose(shard["poses"])
     tq = np.concatenate([t, q], axis=1)
@@ -70,6 +77,8 @@ def score_group(shard: dict, gripper, plan_model, rerank_model) -> dict:
         energy=plan_model.energy(cloud, tq, widths),
         energy_rerank=rerank_model.energy(cloud, tq, widths),
     )
+    if third_model is not None:
+        out["energy_third"] = third_model.energy(cloud, tq, widths)
     return out
 
 
@@ -78,7 +87,7 @@ def _by(*keys):
     return np.lexsort(keys)
 
 
-def orders(weight: float) -> dict:
+def orders(weight: float, third_weight: float) -> dict:
     """Name -> function(group arrays) -> index order, best first."""
 
     def ens(g):
@@ -89,6 +98,12 @@ def orders(weight: float) -> dict:
         arrays["index"] = np.arange(len(g["label"]))
         res = _rerank(arrays, [g["energy"], g["energy_rerank"]], [1.0, weight])
         return res["index"]
+
+    def rerank3(g):
+        arrays = {k: v for k, v in g.items() if isinstance(v, np.ndarray)}
+        arrays["index"] = np.arange(len(g["label"]))
+        energies = [g["energy"], g["energy_third"], g["energy_rerank"]]
+        return _rerank(arrays, energies, [1.0, third_weight, weight])["index"]
 
     def table(g):
         return g["table_clearance"] <= 0.003
@@ -103,6 +118,8 @@ def orders(weight: float) -> dict:
         "table gate, ensemble": lambda g: _by(ens(g), table(g)),
         "rerank gate, plan model": lambda g: _by(g["energy"], ~rerank_gate(g)),
         "rerank gate, ensemble (hybrid+rerank)": rerank,
+        "rerank gate, round 3 only": lambda g: _by(g["energy_third"], ~rerank_gate(g)),
+        "rerank gate, three models (hybrid+rerank3)": rerank3,
     }
 
 
@@ -125,6 +142,8 @@ def main() -> None:
     parser.add_argument("--pool", type=Path, default=Path("data/ycb_pool"))
     parser.add_argument("--out", type=Path, default=Path("reports/rerank"))
     parser.add_argument("--model", default="ycb_round2", help="the plans' model")
+    third_name, third_weight = RERANK3_MODELS[0]
+    parser.add_argument("--third", default=third_name, help="hybrid+rerank3's third model")
     args = parser.parse_args()
     paths = sorted(args.pool.glob("*.npz"))
     if not paths:
@@ -132,22 +151,27 @@ def main() -> None:
     gripper = load_gripper()
     plan_model, _ = get_model(args.model)
     rerank_model, _ = get_model(RERANK_MODEL)
+    third_model, _ = get_model(args.third)
+    third_cfg = json.loads(model_paths(args.third)[1].read_text())
+    third_val = set(third_cfg.get("validation_groups", []))
     unseen = set(load_split()["unseen"])
     groups = []
     for path in tqdm(paths, desc="groups", unit="group"):
         shard = load_shard(path)
-        g = score_group(shard, gripper, plan_model, rerank_model)
+        g = score_group(shard, gripper, plan_model, rerank_model, third_model)
         g["split"] = "unseen" if shard["meta"]["group"]["object"] in unseen else "train"
+        g["third_saw"] = g["split"] == "train" and path.stem not in third_val
         groups.append(g)
     split = np.array([g["split"] for g in groups])
+    fair = ~np.array([g["third_saw"] for g in groups])
     results = []
-    for name, order in orders(RERANK_MODEL_WEIGHT).items():
+    for name, order in orders(RERANK_MODEL_WEIGHT, third_weight).items():
         tops = [(g, order(g)[0]) for g in groups]
         hit = np.array([g["label"][i] for g, i in tops], float)
         reasons = collections.Counter(REASONS[g["reason"][i]] for g, i in tops)
         results.append({
             "order": name, "mean": hit.mean(), "train": hit[split == "train"].mean(),
-            "unseen": hit[split == "unseen"].mean(),
+            "unseen": hit[split == "unseen"].mean(), "not_seen_by_third": hit[fair].mean(),
             "top_strict_free": float(np.mean([g["collision_free"][i] for g, i in tops])),
             "reasons": {r: reasons.get(r, 0) for r in REASONS},
         })  # fmt: skip
@@ -158,6 +182,9 @@ def main() -> None:
         "model": args.model,
         "rerank_model": RERANK_MODEL,
         "rerank_model_weight": RERANK_MODEL_WEIGHT,
+        "third_model": args.third,
+        "third_model_weight": third_weight,
+        "groups_not_seen_by_third": int(fair.sum()),
         "oracle_any": float(np.mean([g["label"].any() for g in groups])),
         "oracle_strict_free": float(
             np.mean([g["label"][g["collision_free"]].any() for g in groups])
@@ -179,19 +206,26 @@ def markdown(s: dict) -> str:
         f"Made by `python benches/rerank_pool.py --pool {s['pool']}`: {s['groups']} groups, "
         f"{s['grasps']} grasps, every one lift-and-shaken. Plans: `hybrid+fallback` with "
         f"`{s['model']}`; second model of the ensemble `{s['rerank_model']}` at weight "
-        f"{s['rerank_model_weight']}. Top-grasp success (mean over groups), one plan per group.",
+        f"{s['rerank_model_weight']}; third model `{s['third_model']}` at weight "
+        f"{s['third_model_weight']} (trained on this pool's training objects: only the "
+        f"{s['groups_not_seen_by_third']} groups it never saw, the unseen objects and its "
+        "validation groups, are a fair test of it). Top-grasp success (mean over groups), one "
+        "plan per group.",
         "",
         f"A grasp that holds is somewhere in the pool of {100 * s['oracle_any']:.1f} % of the "
         "groups, and among the grasps the strict flag passes in "
         f"{100 * s['oracle_strict_free']:.1f} %.",
         "",
-        "| order | all | training | unseen | top strictly free | " + " | ".join(REASONS) + " |",
-        "|---|---|---|---|---|" + "---|" * len(REASONS),
+        "| order | all | training | unseen | not seen by round 3 | top strictly free | "
+        + " | ".join(REASONS)
+        + " |",
+        "|---|---|---|---|---|---|" + "---|" * len(REASONS),
     ]
     for r in s["orders"]:
         counts = " | ".join(str(r["reasons"][k]) for k in REASONS)
         lines.append(
             f"| {r['order']} | {r['mean']:.3f} | {r['train']:.3f} | {r['unseen']:.3f} | "
+            f"{r['not_seen_by_third']:.3f} | "
             f"{r['top_strict_free']:.2f} | {counts} |"
         )
     lines += ["", "Object tolerance of the gate (table and occlusion parts fixed):", "",

@@ -64,7 +64,7 @@ RERANK_MODEL_WEIGHT = 0.5
 RERANK_MODELS = ((RERANK_MODEL, RERANK_MODEL_WEIGHT),)
 #: ``hybrid+rerank3``: the third-round model ``ycb_round3`` (trained on the pool's training
 #: objects too) joins at the plan model's weight. On the pool's groups that model never saw
-#: (144 unseen, 44 of its validation groups) the top grasp held in 63.9 % against 62.2 %
+#: (144 unseen, 44 of its validation groups) the top grasp held in 63.8 % against 62.2 %
 #: (``benches/rerank_pool.py``), flat between weights 0.5 and 1.
 RERANK3_MODELS = (("ycb_round3", 1.0), (RERANK_MODEL, RERANK_MODEL_WEIGHT))
 #: Gate of the final order: table clearance above this (the core's default ``table_clearance``;
