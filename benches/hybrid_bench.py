@@ -4,9 +4,9 @@ Usage: ``python benches/hybrid_bench.py [--runs N] [--methods a,b,...] [--json P
 bundled view (with its viewpoint), ``--runs`` plans of each method after one warm-up; prints the
 medians over views of the per-view median: overall time, the worst view, and for the learned
 methods the SVGD-with-ICP time, the energy and gradient time, the fallback time (``+fallback``),
-the re-ranking time (``hybrid+rerank``) and the EBM loading time. All methods are timed in the
-same run. The EBM loading is measured in a fresh process (the first plan of a session pays it;
-later plans reuse the cached model).
+the re-ranking time (``hybrid+rerank``, ``hybrid+rerank3``) and the EBM loading time. All methods
+are timed in the same run. The EBM loading is measured in a fresh process (the first plan of a
+session pays it; later plans reuse the cached model).
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument(
-        "--methods", default="as-icp,hybrid,hybrid+fallback,hybrid+rerank,hybrid+cost"
+        "--methods",
+        default="as-icp,hybrid,hybrid+fallback,hybrid+rerank,hybrid+rerank3,hybrid+cost",
     )
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()

@@ -59,7 +59,7 @@ def test_written_grasps_are_the_best(planned):
     out, tmp = planned
     assert out.returncode == 0, out.stderr
     d = json.loads((tmp / "g.json").read_text())
-    assert d["method"] == "hybrid+rerank"  # the default
+    assert d["method"] == "hybrid+rerank3"  # the default
     # The grasps that pass the default's gate come first (score > 0), best first; the strict
     # collision flag is reported per grasp.
     scores = [g["score"] for g in d["grasps"]]

@@ -23,6 +23,7 @@ LEARNED = (
     "hybrid+fallback",
     "hybrid+cost+fallback",
     "hybrid+rerank",
+    "hybrid+rerank3",
 )
 needs_model = pytest.mark.skipif(
     not model_paths("ycb_group")[0].is_file(), reason="no bundled model"
@@ -93,15 +94,17 @@ def test_learned_methods_flag_collisions_truthfully(method):
     free = g[g.collision_free]
     # The plain hybrids may end with no free particle (the energy pulls into the object); the
     # methods with AS-ICP's grasps in their pool have free grasps on this view.
-    if method in ("hybrid-metrics", "hybrid+fallback", "hybrid+cost+fallback", "hybrid+rerank"):
+    pooled = ("hybrid-metrics", "hybrid+fallback", "hybrid+cost+fallback", "hybrid+rerank",
+              "hybrid+rerank3")  # fmt: skip
+    if method in pooled:
         assert len(free) >= 1
     cloud = steingrasp.planning.prepare_cloud(view.points)
     for i in range(min(3, len(free))):
         assert geo.penetration(cloud, free.poses[i], free.widths[i]).max() < 1e-3
         assert geo.lowest_z(free.poses[i], free.widths[i]) > view.table_z - 1e-3
-    # Collision-free grasps come first (hybrid+rerank: those its looser gate passes, score > 0)
+    # Collision-free grasps come first (hybrid+rerank*: those its looser gate passes, score > 0)
     # and the scores agree with the order.
-    first = g.scores > 0 if method == "hybrid+rerank" else g.collision_free
+    first = g.scores > 0 if method.startswith("hybrid+rerank") else g.collision_free
     assert not np.any(np.diff(first.astype(int)) > 0)
     assert np.all(np.diff(g.scores[first]) <= 1e-12)
     for key in ("ebm_load_s", "energy_s", "svgd_s", "total_s"):

@@ -356,7 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "--method",
         default=None,
-        help="hybrid+rerank (default), hybrid+rerank3, hybrid+fallback, hybrid+cost+fallback, "
+        help="hybrid+rerank3 (default), hybrid+rerank, hybrid+fallback, hybrid+cost+fallback, "
         "hybrid+cost, hybrid, hybrid-metrics, ebm or as-icp (no model)",
     )
     pl.add_argument(

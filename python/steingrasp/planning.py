@@ -102,8 +102,9 @@ def _plan_as_icp(
 
 #: The method ``plan`` uses unless told otherwise: the experiment's best over all 440 groups
 #: (``reports/experiment``): the hybrid with AS-ICP's grasps as the fallback pool, the
-#: second-round model, and the final order of two models behind a looser collision gate.
-DEFAULT_METHOD = "hybrid+rerank"
+#: second-round model, and the final order of three models (rounds 1–3 of the data loop) behind
+#: a looser collision gate.
+DEFAULT_METHOD = "hybrid+rerank3"
 #: Method name -> planner: ``as-icp`` here, the learned ones from :mod:`steingrasp.hybrid`.
 METHODS: dict[str, Callable] = {"as-icp": _plan_as_icp}
 
@@ -144,8 +145,8 @@ def plan(
     method : str
         One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"ebm"``,
         ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"``,
-        ``"hybrid+cost+fallback"``, ``"hybrid+rerank"`` (the default, :data:`DEFAULT_METHOD`) or
-        ``"hybrid+rerank3"``;
+        ``"hybrid+cost+fallback"``, ``"hybrid+rerank"`` or ``"hybrid+rerank3"`` (the default,
+        :data:`DEFAULT_METHOD`);
         :mod:`steingrasp.hybrid` says what each does. The learned methods take
         ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path
