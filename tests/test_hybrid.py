@@ -148,6 +148,11 @@ def small_plan(method: str, **extra):
                            **extra)  # fmt: skip
 
 
+def pose_set(g) -> list:
+    """The grasps' poses as a sorted list, to compare pools regardless of their order."""
+    return sorted(map(tuple, np.round(g.poses.reshape(len(g), -1), 12)))
+
+
 @needs_model
 def test_fallback_adds_as_icp_grasps_only_when_no_particle_is_free():
     plain = small_plan("hybrid")
@@ -205,13 +210,10 @@ def test_rerank_orders_gated_grasps_first_by_the_weighted_energies():
 
 @needs_model
 def test_rerank_reorders_the_pool_of_hybrid_fallback():
-    def key(g):
-        return sorted(map(tuple, np.round(g.poses.reshape(len(g), -1), 12)))
-
     for extra in ({}, {"object_clearance": 1.0}):  # without and with AS-ICP's grasps
         base = small_plan("hybrid+fallback", **extra)
         re = small_plan("hybrid+rerank", **extra)
-        assert key(re) == key(base) and re.timing_s["rerank_s"] > 0
+        assert pose_set(re) == pose_set(base) and re.timing_s["rerank_s"] > 0
     with pytest.raises(ValueError, match="weight of ycb_group must be finite"):
         small_plan("hybrid+rerank", rerank_models=[("ycb_group", -1.0)])
     with pytest.raises(ValueError, match="at least one model"):
@@ -223,11 +225,8 @@ def test_rerank_reorders_the_pool_of_hybrid_fallback():
 @needs_model
 def test_rerank3_orders_the_same_pool_by_three_models():
     # Same seed, same particles: the third model changes only the order.
-    two = small_plan("hybrid+rerank")
     three = small_plan("hybrid+rerank3")
-    assert sorted(map(tuple, np.round(three.poses.reshape(len(three), -1), 12))) == sorted(
-        map(tuple, np.round(two.poses.reshape(len(two), -1), 12))
-    )
+    assert pose_set(three) == pose_set(small_plan("hybrid+rerank"))
     # Giving hybrid+rerank the same partners reproduces hybrid+rerank3's order exactly.
     from steingrasp.hybrid import RERANK3_MODELS
 
