@@ -93,17 +93,18 @@ def orders(weight: float, third_weight: float) -> dict:
     def ens(g):
         return (_norm01(g["energy"]) + weight * _norm01(g["energy_rerank"])) / (1 + weight)
 
-    def rerank(g):
-        arrays = {k: v for k, v in g.items() if isinstance(v, np.ndarray)}
-        arrays["index"] = np.arange(len(g["label"]))
-        res = _rerank(arrays, [g["energy"], g["energy_rerank"]], [1.0, weight])
-        return res["index"]
+    def gated(keys, weights):
+        """hybrid+rerank's order (hybrid.py's own _rerank) over the energies ``keys``."""
 
-    def rerank3(g):
-        arrays = {k: v for k, v in g.items() if isinstance(v, np.ndarray)}
-        arrays["index"] = np.arange(len(g["label"]))
-        energies = [g["energy"], g["energy_third"], g["energy_rerank"]]
-        return _rerank(arrays, energies, [1.0, third_weight, weight])["index"]
+        def order(g):
+            arrays = {k: v for k, v in g.items() if isinstance(v, np.ndarray)}
+            arrays["index"] = np.arange(len(g["label"]))
+            return _rerank(arrays, [g[k] for k in keys], weights)["index"]
+
+        return order
+
+    rerank = gated(("energy", "energy_rerank"), [1.0, weight])
+    rerank3 = gated(("energy", "energy_third", "energy_rerank"), [1.0, third_weight, weight])
 
     def table(g):
         return g["table_clearance"] <= 0.003

@@ -195,4 +195,4 @@ def test_train_refuses_a_bad_out_path_before_training(tmp_path):
     line = assert_one_line_error(
         cli("train", "--data", tmp_path / "missing", "--out", tmp_path / "model")
     )
-    assert "--out must end in .safetensors" in line
+    assert "model path must end in .safetensors" in line

@@ -212,13 +212,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
     from .data import load_shards, merge_shards
     from .ebm import save_model
+    from .ebm.checkpoint import check_weights_path
     from .ebm.train import TrainConfig, train
     from .grippers import load_gripper
     from .objects import load_split
 
-    # Checked before minutes of training, not after them.
-    if Path(args.out).suffix != ".safetensors":
-        raise ValueError(f"--out must end in .safetensors, got {args.out}")
+    check_weights_path(args.out)  # before minutes of training, not after them
     # A folder may hold the unseen objects too (data/ycb_pool does): they stay out unless named.
     # Object ids only, no meshes, so datasets of other (non-YCB) objects train as they are.
     unseen = set(load_split()["unseen"])

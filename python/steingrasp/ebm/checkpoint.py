@@ -31,13 +31,19 @@ def model_paths(model: str | Path) -> tuple[Path, Path]:
     return p, p.with_suffix(".json")
 
 
+def check_weights_path(path) -> Path:
+    """``path`` as a Path; ValueError unless it ends in ``.safetensors``."""
+    weights = Path(path)
+    if weights.suffix != ".safetensors":
+        raise ValueError(f"model path must end in .safetensors, got {weights}")
+    return weights
+
+
 def save_model(path, model: EnergyModel, gripper_points, widths, config: dict) -> Path:
     """Writes ``path`` (.safetensors) and its ``.json`` config; returns the weights path."""
     from safetensors.torch import save_file
 
-    weights = Path(path)
-    if weights.suffix != ".safetensors":
-        raise ValueError(f"model path must end in .safetensors, got {weights}")
+    weights = check_weights_path(path)
     weights.parent.mkdir(parents=True, exist_ok=True)
     tensors = {f"model.{k}": v.detach().contiguous() for k, v in model.state_dict().items()}
     tensors["gripper_points"] = torch.as_tensor(np.asarray(gripper_points), dtype=torch.float32)
