@@ -115,6 +115,17 @@ class View:
             raise ValueError(f"{folder}: not a readable view ({e})") from e
 
 
+def drop_pixels(points: np.ndarray, fraction: float, seed: int) -> np.ndarray:
+    """The points ``(n, 3)`` with a seeded random ``fraction`` of them removed (pixels that
+    return no depth); at least one point is kept."""
+    if not 0.0 <= fraction < 1.0:
+        raise ValueError(f"dropout must be in [0, 1), got {fraction}")
+    keep = np.random.default_rng(seed).random(len(points)) >= fraction
+    if not keep.any():
+        keep[0] = True
+    return points[keep]
+
+
 def load_mesh(mesh) -> tuple[np.ndarray, np.ndarray, str, str]:
     """A mesh as ``(vertices (v, 3), faces (f, 3), name, sha256)`` from a path or a trimesh."""
     import trimesh

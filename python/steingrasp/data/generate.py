@@ -34,7 +34,18 @@ class Group:
     yaw_deg, camera_height : float
         The view (object yaw on the table, camera height above it, metres).
     index : int
-        The view's index among the object's views; seeds the depth noise.
+        The view's index among the object's views; seeds the depth noise unless ``seed`` is
+        given.
+    distance : float
+        Horizontal distance of the camera from the object's centre, m.
+    noise_std : float
+        Depth noise, m (standard deviation along each ray).
+    dropout : float
+        Share of the object's pixels that return no depth (dropped at random).
+    seed : int or None
+        Seed of the noise and the dropout (``index`` when None).
+    label : str
+        The view's part of :attr:`name` (the yaw and height when empty).
     """
 
     object: str
@@ -42,20 +53,33 @@ class Group:
     yaw_deg: float
     camera_height: float
     index: int
+    distance: float = 0.5
+    noise_std: float = 0.0
+    dropout: float = 0.0
+    seed: int | None = None
+    label: str = ""
 
     def view(self):
         """The group's :class:`~steingrasp.views.View`: rendered from the mesh, or loaded when
         ``mesh`` is a saved view folder (the bundled views)."""
-        from ..views import View, render_views
+        from ..views import Camera, View, drop_pixels, render_views
 
         if Path(self.mesh).is_dir():
             return View.load(self.mesh)
-        (view,) = render_views(self.mesh, [self.yaw_deg], [self.camera_height], seed=self.index)
+        seed = self.index if self.seed is None else int(self.seed)
+        camera = Camera(noise_std=self.noise_std, distance=self.distance)
+        (view,) = render_views(
+            self.mesh, [self.yaw_deg], [self.camera_height], camera=camera, seed=seed
+        )
+        if self.dropout > 0.0:
+            view.points = drop_pixels(view.points, self.dropout, seed)
         return view
 
     @property
     def name(self) -> str:
         """The shard's file stem, e.g. ``025_mug__yaw090_h0.70``."""
+        if self.label:
+            return f"{self.object}__{self.label}"
         return f"{self.object}__yaw{int(round(self.yaw_deg)) % 360:03d}_h{self.camera_height:.2f}"
 
 

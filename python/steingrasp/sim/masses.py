@@ -89,6 +89,12 @@ def ycb_id(mesh_path: str | Path) -> str | None:
 
 
 def known_mass(mesh_path: str | Path) -> float | None:
-    """The measured mass (kg) of the YCB object a mesh stands for, or None if unknown."""
+    """The mass (kg) of the object a mesh stands for, or None if unknown: the measured mass of a
+    YCB object, or the mass a prepared procedural object records beside its mesh
+    (:mod:`steingrasp.procedural`, step 5)."""
+    from ..procedural import recorded_mass
+
     key = ycb_id(mesh_path)
-    return YCB_MASSES.get(key) if key else None
+    if key in YCB_MASSES:
+        return YCB_MASSES[key]
+    return recorded_mass(mesh_path)
