@@ -171,7 +171,8 @@ def test_evaluate_bad_scene_is_one_line(planned):
 
 
 def test_train_keeps_to_the_training_objects(tmp_path):
-    # data/ycb_pool holds unseen objects too; by default training must not see them.
+    # data/ycb_pool holds YCB's unseen objects too, test objects of the frozen split; by default
+    # training must not see them.
     from steingrasp.assets import asset_dir
     from steingrasp.objects import load_split
 
@@ -184,7 +185,7 @@ def test_train_keeps_to_the_training_objects(tmp_path):
     line = assert_one_line_error(
         cli("train", "--data", tmp_path, "--out", tmp_path / "m.safetensors")
     )
-    assert "no shard of the objects (all but the unseen split)" in line
+    assert "no shard of the objects (the frozen split's training objects)" in line
     line = assert_one_line_error(cli("train", "--data", tmp_path, "--objects", "train,013_apple"))
     assert "no shard of the objects (train,013_apple)" in line
     assert not (tmp_path / "m.safetensors").exists()

@@ -83,13 +83,68 @@ def test_grasp_through_the_object_collides_at_start(narrow_box):
 
 
 def test_hand_pressing_into_the_table_is_pushed_on_approach(narrow_box):
-    # In empty air, TCP 2 cm below the table top: the approach drives the fingertips into it.
-    (o,) = sim.evaluate(narrow_box, ([top_down([0.3, 0.0, -0.02])], [0.06]))
+    # In empty air, the fingertips 1.9 mm into the table at the grasp pose: allowed there
+    # (under 2 mm), but the approach drives them into the table harder than 10 N.
+    (o,) = sim.evaluate(narrow_box, ([top_down([0.3, 0.0, 0.0075])], [0.06]))
     assert o.reason == "pushed_on_approach", o
+    assert 0.0 < o.grasp_penetration <= 0.002 and o.penetrated == "table"
     assert o.table_force > 10.0
     # The same grasp 2 cm above the table never touches it.
     (o,) = sim.evaluate(narrow_box, ([top_down([0.3, 0.0, 0.02])], [0.06]))
     assert o.reason == "missed" and o.table_force == 0.0, o
+    assert o.grasp_penetration == 0.0 and o.penetrated == ""
+
+
+def test_grasp_pose_inside_the_object_is_penetrating(narrow_box):
+    # The grasp that holds (fingertips 2 cm into the box's top), moved 2 and 3 cm further along
+    # its approach: the palm is then inside the box, which a real hand cannot be.
+    good = top_down([0.0, 0.0, 0.04])
+    deeper = []
+    for d in (0.02, 0.03):
+        pose = good.copy()
+        pose[:3, 3] += d * pose[:3, 2]
+        deeper.append(pose)
+    ok, *bad = sim.evaluate(narrow_box, ([good, *deeper], [0.06] * 3))
+    assert ok.reason == "success" and ok.grasp_penetration <= 0.002, ok
+    for o in bad:
+        assert o.reason == "penetrating_at_grasp", o
+        assert o.penetrated == "object" and o.grasp_penetration > 0.002
+        assert not o.success and np.isnan(o.lift_height)  # ended before anything moved
+    assert bad[1].grasp_penetration > bad[0].grasp_penetration + 0.005
+
+
+def test_grasp_pose_inside_the_table_is_penetrating(narrow_box):
+    # In empty air with the TCP 2 cm below the table top: the fingertips are 3 cm deep in it.
+    (o,) = sim.evaluate(narrow_box, ([top_down([0.3, 0.0, -0.02])], [0.06]))
+    assert o.reason == "penetrating_at_grasp" and o.penetrated == "table", o
+    assert o.grasp_penetration > 0.02
+    # A tighter tolerance turns the grazing grasp of the test above into a failure too.
+    (o,) = sim.evaluate(
+        narrow_box, ([top_down([0.3, 0.0, 0.0075])], [0.06]), grasp_penetration=1e-3
+    )
+    assert o.reason == "penetrating_at_grasp"
+
+
+def test_shake_is_long_and_within_the_arms_limits():
+    p = sim.TrialParams()
+    translations = 3 * p.shake_period * p.shake_cycles
+    rotations = 2 * p.rotation_period * p.rotation_cycles
+    assert translations + rotations >= 3.0 and p.shake_cycles >= 2 and p.rotation_cycles >= 2
+    w_shift = 2 * np.pi / p.shake_period
+    w_rot = 2 * np.pi / p.rotation_period
+    assert p.shake_shift * w_shift**2 <= 13.0  # Franka Cartesian limit, m/s²
+    assert np.deg2rad(p.shake_angle) * w_rot**2 <= 25.0  # rad/s²
+    assert np.deg2rad(p.shake_angle) * w_rot <= 2.5  # rad/s
+
+
+def test_object_dropped_in_the_shake_ends_the_trial_early(narrow_box):
+    # A grip of 1.5 N holds the 0.18 kg box on the lift but not in the shake (3 N holds it).
+    grasp = ([top_down([0.0, 0.0, 0.04])], [0.06])
+    (o,) = sim.evaluate(narrow_box, grasp, grip_force=1.5)
+    assert o.reason == "dropped_on_shake", o
+    (full,) = sim.evaluate(narrow_box, grasp, grip_force=3.0)
+    assert full.reason == "success", full
+    assert o.sim_time < full.sim_time - 3.0  # stopped soon after it fell
 
 
 def test_ycb_objects_weigh_their_measured_mass(narrow_box):

@@ -160,14 +160,24 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _object_ids(spec: str) -> list[str]:
-    """Object ids of a comma-separated list of ids and the names ``train``, ``unseen`` and
-    ``all`` (both splits), in the order given, each object once."""
-    from .objects import load_split
+#: Names ``--objects`` accepts besides object ids (see :func:`_object_ids`).
+OBJECT_SETS = "train, validation, test, all (the frozen split), ycb-train, ycb-unseen, ycb"
 
-    split = load_split()
-    named = {"train": split["train"], "unseen": split["unseen"]}
-    named["all"] = sorted(split["train"] + split["unseen"])
+
+def _object_ids(spec: str) -> list[str]:
+    """Object ids of a comma-separated list of ids and set names, in the order given, each
+    object once: ``train``, ``validation``, ``test`` and ``all`` name the frozen split
+    (``assets/splits/frozen.json``); ``ycb-train``, ``ycb-unseen`` (also ``unseen``) and ``ycb``
+    the YCB split it started from (``assets/splits/ycb.json``)."""
+    from .objects import load_split
+    from .splits import load_frozen_split
+
+    ycb, frozen = load_split(), load_frozen_split()
+    named = {k: frozen[k] for k in ("train", "validation", "test")}
+    named["all"] = frozen["train"] + frozen["validation"] + frozen["test"]
+    named["ycb-train"] = ycb["train"]
+    named["ycb-unseen"] = named["unseen"] = ycb["unseen"]
+    named["ycb"] = sorted(ycb["train"] + ycb["unseen"])
     ids = [
         i for tok in spec.split(",") if tok.strip() for i in named.get(tok.strip(), [tok.strip()])
     ]
@@ -175,16 +185,20 @@ def _object_ids(spec: str) -> list[str]:
 
 
 def _object_meshes(spec: str) -> dict[str, Path]:
-    """``{id: mesh}`` of :func:`_object_ids` (YCB ids)."""
-    from .objects import ycb_mesh
+    """``{id: mesh}`` of :func:`_object_ids` (YCB ids and procedural ``pb_NNN``)."""
+    from .splits import object_mesh
 
-    return {i: ycb_mesh(i) for i in _object_ids(spec)}
+    return {i: object_mesh(i) for i in _object_ids(spec)}
 
 
 def _cmd_data_generate(args: argparse.Namespace) -> int:
     from .data import generate, groups_for
+    from .splits import training_groups
 
-    groups = groups_for(_object_meshes(args.objects))
+    if args.views == "paper":
+        groups = groups_for(_object_meshes(args.objects))
+    else:
+        groups = training_groups(_object_ids(args.objects), args.views_per_object, args.view_seed)
     if args.limit:
         groups = groups[: args.limit]
     params = {"particles": args.particles, "iterations": args.iterations, "method": args.method}
@@ -215,22 +229,19 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from .ebm.checkpoint import check_weights_path
     from .ebm.train import TrainConfig, train
     from .grippers import load_gripper
-    from .objects import load_split
 
     check_weights_path(args.out)  # before minutes of training, not after them
-    # A folder may hold the unseen objects too (data/ycb_pool does): they stay out unless named.
-    # Object ids only, no meshes, so datasets of other (non-YCB) objects train as they are.
-    unseen = set(load_split()["unseen"])
-    keep = None if args.objects is None else set(_object_ids(args.objects))
+    # A folder may hold validation or test objects too (data/ycb_pool does): only the frozen
+    # split's training objects train unless --objects names others.
+    keep = set(_object_ids(args.objects or "train"))
 
     def wanted(shard: dict) -> bool:
-        name = shard["meta"]["group"]["object"]
-        return name not in unseen if keep is None else name in keep
+        return shard["meta"]["group"]["object"] in keep
 
     loaded = [s for folder in args.data for s in load_shards(folder)]
     shards = merge_shards([s for s in loaded if wanted(s)])
     folders = ", ".join(map(str, args.data))
-    chosen = args.objects or "all but the unseen split"
+    chosen = args.objects or "the frozen split's training objects"
     if not shards:
         raise ValueError(f"no shard of the objects ({chosen}) in {folders}")
     gripper = load_gripper(args.gripper)
@@ -296,16 +307,23 @@ QUICK = {"groups": 2, "seeds": 2, "iterations": 30, "particles": 8}
 
 
 def _cmd_experiment_run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .data import groups_for
     from .experiment import build_report, run_experiment, tasks_for
-    from .objects import load_split
+    from .splits import evaluation_groups
+    from .splits import split_of as frozen_split_of
 
-    split = load_split()
-    split_of = {o: "train" for o in split["train"]} | {o: "unseen" for o in split["unseen"]}
+    split_of = frozen_split_of()
     if args.quick or args.objects == "bundled":
         groups = _bundled_groups()
-    else:
+    elif args.views == "paper":
         groups = groups_for(_object_meshes(args.objects))
+    else:
+        # Objects in a seeded order, so that a partial run covers both sources of a split.
+        ids = _object_ids(args.objects)
+        ids = [ids[i] for i in np.random.default_rng(0).permutation(len(ids))]
+        groups = evaluation_groups(ids)
     seeds, params = args.seeds, {"iterations": args.iterations, "particles": args.particles}
     if args.quick:
         groups = groups[:: max(1, len(groups) // QUICK["groups"])][: QUICK["groups"]]
@@ -423,9 +441,16 @@ def build_parser() -> argparse.ArgumentParser:
     dsub = data.add_subparsers(dest="data_command", required=True)
     gen = dsub.add_parser("generate", help="planned candidates per group, labelled in MuJoCo")
     gen.add_argument(
-        "--objects", default="train", help="train, unseen, all, or comma-separated YCB ids"
+        "--objects", default="train", help=f"{OBJECT_SETS}, or comma-separated object ids"
     )
-    gen.add_argument("--out", type=Path, default=Path("data/ycb"), help="dataset folder")
+    gen.add_argument(
+        "--views", choices=("random", "paper"), default="random",
+        help="random: views drawn per group (camera distance, height, yaw, depth noise, missing "
+        "pixels; steingrasp.splits); paper: the paper's 8 noise-free views (default: random)",
+    )  # fmt: skip
+    gen.add_argument("--views-per-object", type=int, default=1, help="random views per object")
+    gen.add_argument("--view-seed", type=int, default=0, help="seed of the random views")
+    gen.add_argument("--out", type=Path, default=Path("data/frozen_train"), help="dataset folder")
     gen.add_argument("--workers", type=int, default=1, help="parallel groups (local executor)")
     gen.add_argument("--executor", choices=("local", "ray"), default="local")
     gen.add_argument("--particles", type=int, default=32, help="particles per preshape")
@@ -447,8 +472,8 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     tr.add_argument(
         "--objects", default=None,
-        help="train only on these objects' shards: train, unseen, all or object ids "
-        "(default: every object but the unseen split's)",
+        help=f"train only on these objects' shards: {OBJECT_SETS} or object ids "
+        "(default: train, the frozen split's training objects)",
     )  # fmt: skip
     tr.add_argument("--out", type=Path, default=Path("out/model.safetensors"))
     tr.add_argument("--variant", choices=("raw", "balanced", "localized", "group"), default="group")
@@ -477,7 +502,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--methods", default=",".join(EXPERIMENT_METHODS),
         help="comma-separated; METHOD:MODEL runs a learned method with another model",
     )  # fmt: skip
-    xr.add_argument("--objects", default="all", help="bundled, train, unseen, all or YCB ids")
+    xr.add_argument(
+        "--objects", default="validation", help=f"bundled, {OBJECT_SETS}, or object ids"
+    )
+    xr.add_argument(
+        "--views", choices=("eval", "paper"), default="eval",
+        help="eval: the frozen split's evaluation views (the paper's camera protocol with depth "
+        "noise and missing pixels; steingrasp.splits); paper: the 8 noise-free views",
+    )  # fmt: skip
     xr.add_argument("--seeds", type=int, default=10)
     xr.add_argument("--iterations", type=int, default=100)
     xr.add_argument("--particles", type=int, default=32)

@@ -1,4 +1,4 @@
-"""One lift-and-shake trial of a grasp: pre-grasp, approach, close, lift, shake.
+"""One lift-and-shake trial of a grasp: pre-grasp, grasp-pose check, approach, close, lift, shake.
 
 The phases and checks follow the public lift-and-shake protocols (a free-floating hand, a
 pre-grasp offset along the approach axis, close, lift, shake; success = the object is still
@@ -19,6 +19,7 @@ from .scene import Handles
 #: The outcome reasons, in the order the protocol checks them.
 REASONS = (
     "collision_at_start",
+    "penetrating_at_grasp",
     "pushed_on_approach",
     "missed",
     "slipped_on_lift",
@@ -47,6 +48,13 @@ class TrialParams:
     start_penetration : float
         A hand–object or hand–table contact deeper than this at the start is
         ``collision_at_start``: chosen here (0.5 mm, tolerance of the convex pieces).
+    grasp_penetration : float
+        With the hand placed at the grasp pose itself, fingers open as they approach, a palm
+        or finger contact deeper than this into the object or the table is
+        ``penetrating_at_grasp``: a real hand cannot be there without moving the object, and a
+        simulated one would only get there by pushing through contacts that the approach
+        resolves too softly. 2 mm: chosen here (the issue's bound; ACRONYM and GraspDataGen
+        discard colliding grasp poses before simulating, without a stated depth).
     settle_time : float
         The object settles on the table before the approach: chosen here.
     approach_time : float
@@ -68,13 +76,26 @@ class TrialParams:
         are chosen here.
     min_lift : float
         The object must rise at least this much with the hand: chosen here (half the lift).
-    shake_shift, shake_angle, shake_period, shake_cycles : float, float, float, int
-        Shake: ``shake_cycles`` sine periods of ``shake_period`` each of a world-x shift,
-        a world-z shift (±``shake_shift``), a wrist rotation about the approach axis and
-        one about the hand y axis (±``shake_angle``). Translations plus wrist rotations
-        follow DESIGN.md ("as in public lift-and-shake protocols"); the amplitudes
-        (3 cm, 20°), the axes and the timing are chosen here: VGN and OMG-Planner do not shake,
-        GraspDataGen tugs with forces of m g instead, ACRONYM's shake is not public.
+    shake_shift, shake_period, shake_cycles : float, float, int
+        Shake, translations: ``shake_cycles`` sine periods of ``shake_period`` of a world-x,
+        a world-y and a world-z shift of ±``shake_shift`` (3 cycles of 0.4 s at ±3 cm on each
+        axis, 3.6 s).
+    shake_angle, rotation_period, rotation_cycles : float, float, int
+        Shake, wrist rotations: ``rotation_cycles`` periods of ``rotation_period`` of a
+        rotation about the approach axis and one about the finger (hand y) axis, ±``shake_angle``
+        (2 cycles of 0.8 s at ±15° each, 3.2 s). The whole shake lasts 6.8 s, long enough to
+        shake loose a grasp that only survives the first jolt. Its speed is the Franka's:
+        the peak accelerations (7.4 m/s², 16 rad/s²) and speeds (0.47 m/s, 2.1 rad/s) stay
+        inside the arm's Cartesian limits (13 m/s², 25 rad/s², 1.7 m/s, 2.5 rad/s; Franka
+        Emika, "Robot and interface specifications"), so no grasp fails to a motion a real
+        arm could not make. Translations plus wrist rotations follow DESIGN.md ("as in
+        public lift-and-shake protocols"); the amplitudes are chosen here: VGN and
+        OMG-Planner do not shake, GraspDataGen tugs with forces of m g in several directions
+        instead, ACRONYM's shake is not public.
+    drop_distance : float
+        During the shake, an object's centre of mass farther than this from the tool-centre
+        point has fallen: the trial ends early as ``dropped_on_shake`` (saves simulating the
+        rest of the shake); chosen here (15 cm, three times the largest in-hand offset).
     hold_time : float
         Wait after the shake before the final check: chosen here.
     max_drift : float
@@ -86,6 +107,7 @@ class TrialParams:
     pregrasp_offset: float = 0.05
     open_margin: float = 0.01
     start_penetration: float = 5e-4
+    grasp_penetration: float = 0.002
     settle_time: float = 0.1
     approach_time: float = 0.3
     approach_hold: float = 0.05
@@ -99,9 +121,12 @@ class TrialParams:
     lift_hold: float = 0.1
     min_lift: float = 0.1
     shake_shift: float = 0.03
-    shake_angle: float = 20.0
-    shake_period: float = 0.25
-    shake_cycles: int = 1
+    shake_period: float = 0.4
+    shake_cycles: int = 3
+    shake_angle: float = 15.0
+    rotation_period: float = 0.8
+    rotation_cycles: int = 2
+    drop_distance: float = 0.15
     hold_time: float = 0.1
     max_drift: float = 0.05
 
@@ -116,6 +141,12 @@ class Outcome:
         One of :data:`REASONS`.
     success : bool
         ``reason == "success"``.
+    grasp_penetration : float
+        Deepest palm or finger penetration into the object or the table with the hand placed
+        at the grasp pose, m (0 when clear; NaN if the trial ended before the check).
+    penetrated : str
+        What the deepest penetration at the grasp pose is into: ``"object"``, ``"table"`` or
+        ``""`` (none).
     approach_displacement : float
         Object displacement during the approach, m (NaN if not reached).
     table_force : float
@@ -135,6 +166,8 @@ class Outcome:
 
     reason: str
     success: bool
+    grasp_penetration: float = float("nan")
+    penetrated: str = ""
     approach_displacement: float = float("nan")
     table_force: float = float("nan")
     finger_gap: float = float("nan")
@@ -207,6 +240,33 @@ class _Trial:
             mujoco.mj_contactForce(self.m, self.d, int(i), self._force)
             total += abs(self._force[0])
         return total
+
+    def hand_penetration(self) -> tuple[float, str]:
+        """The deepest hand–object or hand–table contact now: (depth m >= 0, "object" /
+        "table" / "")."""
+        worst, into = 0.0, ""
+        geom, dist = self.d.contact.geom, self.d.contact.dist
+        for i in range(self.d.ncon):
+            g1, g2 = int(geom[i, 0]), int(geom[i, 1])
+            if self.hand_geom[g1] == self.hand_geom[g2]:
+                continue  # within the hand, or the object on the table
+            other = g2 if self.hand_geom[g1] else g1
+            if -dist[i] > worst:
+                worst = float(-dist[i])
+                into = "table" if other == self.h.table_geom else "object"
+        return worst, into
+
+    def place_hand(self, pose: np.ndarray, q_open: float) -> None:
+        """Resets the state with the hand at ``pose`` (4, 4), fingers at ``q_open`` each, the
+        mocap on it, and computes the contacts (no time passes)."""
+        m, d, h = self.m, self.d, self.h
+        mujoco.mj_resetData(m, d)
+        d.qpos[h.hand_qpos : h.hand_qpos + 3] = pose[:3, 3]
+        mujoco.mju_mat2Quat(d.qpos[h.hand_qpos + 3 : h.hand_qpos + 7], pose[:3, :3].ravel())
+        d.qpos[h.finger_qpos] = q_open
+        d.ctrl[h.actuator] = q_open
+        self.set_mocap(pose)
+        mujoco.mj_forward(m, d)
 
     def contacts(self, min_depth: float = 0.0) -> set[tuple[int, int]]:
         """Body pairs (sorted ids) in contact deeper than ``min_depth`` (m)."""
@@ -291,19 +351,21 @@ def run_trial(
         )  # fmt: skip
 
     # Initial state: hand at the pre-grasp pose with the fingers open.
-    mujoco.mj_resetData(m, d)
-    d.qpos[h.hand_qpos : h.hand_qpos + 3] = pre[:3, 3]
-    mujoco.mju_mat2Quat(d.qpos[h.hand_qpos + 3 : h.hand_qpos + 7], pre[:3, :3].ravel())
-    d.qpos[h.finger_qpos] = q_open
-    d.ctrl[h.actuator] = q_open
-    tr.set_mocap(pre)
-    mujoco.mj_forward(m, d)
+    tr.place_hand(pre, q_open)
     note = on_phase or (lambda name: None)
     note("start")
     hand = tr.hand_bodies
     for b1, b2 in tr.contacts(p.start_penetration):
         if (b1 in hand) != (b2 in hand):  # hand vs object or table
             return done("collision_at_start")
+
+    # The grasp pose itself, checked statically: where a real hand cannot be.
+    tr.place_hand(grasp, q_open)
+    depth, into = tr.hand_penetration()
+    pen = dict(grasp_penetration=depth, penetrated=into)
+    if depth > p.grasp_penetration:
+        return done("penetrating_at_grasp", **pen)
+    tr.place_hand(pre, q_open)
 
     tr.run(p.settle_time)
     com0 = tr.obj_com()
@@ -320,7 +382,9 @@ def run_trial(
     disp = float(np.linalg.norm(tr.obj_com() - com0))
     table_force = tr.max_table_force
     if disp > p.push_tolerance or table_force > p.max_table_force:
-        return done("pushed_on_approach", approach_displacement=disp, table_force=table_force)
+        return done(
+            "pushed_on_approach", approach_displacement=disp, table_force=table_force, **pen
+        )
 
     # Close.
     tr.run(p.close_time, ctrl_at=lambda s: q_open * (1.0 - s))
@@ -328,7 +392,9 @@ def run_trial(
     note("close")
     gap = tr.gap()
     if gap < p.min_gap or not tr.both_fingers_touch():
-        return done("missed", approach_displacement=disp, table_force=table_force, finger_gap=gap)
+        return done(
+            "missed", approach_displacement=disp, table_force=table_force, finger_gap=gap, **pen
+        )
 
     # Lift.
     com1 = tr.obj_com()
@@ -342,31 +408,47 @@ def run_trial(
     tr.run(p.lift_hold)
     note("lift")
     rise = float(tr.obj_com()[2] - com1[2])
-    kw = dict(approach_displacement=disp, table_force=table_force, finger_gap=gap, lift_height=rise)
+    kw = dict(approach_displacement=disp, table_force=table_force, finger_gap=gap,
+              lift_height=rise, **pen)  # fmt: skip
     if rise < p.min_lift or not tr.both_fingers_touch():
         return done("slipped_on_lift", **kw)
 
-    # Shake: world-x shift, world-z shift, rotation about hand z, rotation about hand y.
+    # Shake: world-x, -y and -z shifts, rotation about hand z (the wrist), about hand y.
     top = lift_at(1.0)
     rel0 = tr.obj_in_hand()
 
     def shake(kind: int):
+        cycles = p.shake_cycles if kind < 3 else p.rotation_cycles
+
         def at(s: float) -> np.ndarray:
-            a = np.sin(2.0 * np.pi * p.shake_cycles * s)
+            a = np.sin(2.0 * np.pi * cycles * s)
             x = top.copy()
-            if kind == 0:
-                x[0, 3] += p.shake_shift * a
-            elif kind == 1:
-                x[2, 3] += p.shake_shift * a
+            if kind < 3:
+                x[kind, 3] += p.shake_shift * a
             else:
-                axis = np.array([0.0, 0.0, 1.0]) if kind == 2 else np.array([0.0, 1.0, 0.0])
+                axis = np.array([0.0, 0.0, 1.0]) if kind == 3 else np.array([0.0, 1.0, 0.0])
                 x[:3, :3] = top[:3, :3] @ _axis_rot(axis, p.shake_angle * a)
             return x
 
         return at
 
-    for kind in range(4):
-        tr.run(p.shake_period * p.shake_cycles, pose_at=shake(kind))
+    def fallen() -> bool:
+        hp = tr.hand_pose()
+        return np.linalg.norm(tr.obj_com() - hp[:3, :3] @ TCP - hp[:3, 3]) > p.drop_distance
+
+    for kind in range(5):
+        duration = (p.shake_period * p.shake_cycles if kind < 3
+                    else p.rotation_period * p.rotation_cycles)  # fmt: skip
+        # In slices of 0.1 s, so that an object that has fallen ends the trial early.
+        slices = max(1, int(round(duration / 0.1)))
+        motion = shake(kind)
+        for j in range(slices):
+            at = lambda s, j=j, n=slices, f=motion: f((j + s) / n)  # noqa: E731
+            tr.run(duration / slices, pose_at=at)
+            if fallen():
+                break
+        if fallen():
+            break
     tr.run(p.hold_time, pose_at=lambda s: top)
     note("shake")
     drift = float(np.linalg.norm(tr.obj_in_hand() - rel0))
