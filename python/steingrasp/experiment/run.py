@@ -124,6 +124,8 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
                 "quaternion": top.quaternions[0].tolist(),
                 "width": float(top.widths[0]),
                 "collision_free": bool(top.collision_free[0]),
+                "grasp_penetration": outcome.grasp_penetration,
+                "penetrated": outcome.penetrated,
                 "plan_s": plan_s,
                 "timing_s": dict(grasps.timing_s),
             }
@@ -143,6 +145,39 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
     tmp.write_text(json.dumps(shard, indent=1))
     os.replace(tmp, path)
     return str(path)
+
+
+def source_commit() -> dict:
+    """The git commit of the checkout this package runs from, and whether it has uncommitted
+    changes (``{"commit": None}`` outside a git checkout)."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[3]
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                              text=True, check=True, timeout=10).stdout.strip()  # fmt: skip
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--", "python",
+                                "rust", "assets"], capture_output=True, text=True,
+                               check=True, timeout=10).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return {"commit": None}
+    return {"commit": head, "dirty": bool(dirty)}
+
+
+def record_invocation(out_dir, argv: list[str]) -> None:
+    """Appends this run's command, commit and start time to ``<out_dir>/runs.json``, so the
+    report can say which commit ran the experiment (every resumption is listed)."""
+    path = Path(out_dir) / "runs.json"
+    try:
+        runs = json.loads(path.read_text())
+    except (OSError, ValueError):
+        runs = []
+    runs.append({"argv": list(argv), "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                 **source_commit()})  # fmt: skip
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(runs, indent=1))
+    os.replace(tmp, path)
 
 
 def load_task_shard(path) -> dict:
@@ -189,6 +224,7 @@ __all__ = [
     "ExperimentTask",
     "load_task_shard",
     "parse_method",
+    "record_invocation",
     "run_experiment",
     "seeds_needed",
     "tasks_for",
