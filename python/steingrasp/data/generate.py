@@ -145,6 +145,7 @@ def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: i
         "collision_free": grasps.collision_free,
         "labels": np.array([o.success for o in outcomes], dtype=bool),
         "reasons": reasons,
+        "grasp_penetration": np.array([o.grasp_penetration for o in outcomes], dtype=np.float32),
         "seed": np.int64(seed),
     }
     meta = {

@@ -14,6 +14,9 @@ Arrays of a shard (``n`` points, ``m`` grasps):
 ``collision_free``        (m,) bool        the planner's collision flag
 ``labels``                (m,) bool        lift-and-shake success
 ``reasons``               (m,) int8        index into ``REASONS`` (steingrasp.sim.REASONS)
+``grasp_penetration``     (m,) float32     optional (shards of the current evaluator): deepest
+                                           palm or finger penetration at the grasp pose, m
+                                           (NaN where the trial ended before the check)
 ``seed``                  () int64         planner seed
 ``meta``                  () str           JSON: object, view, versions, timing, parameters
 ========================  ===============  =====================================================
@@ -98,7 +101,8 @@ def merge_shards(shards: list[dict]) -> list[dict]:
     merged: dict[tuple, dict] = {}
     for shard in shards:
         g = shard["meta"]["group"]
-        key = (g["object"], round(float(g["yaw_deg"]), 3), round(float(g["camera_height"]), 3))
+        key = (g["object"], round(float(g["yaw_deg"]), 3), round(float(g["camera_height"]), 3),
+               g.get("label", ""))  # fmt: skip
         if key not in merged:
             merged[key] = {**shard, "meta": {**shard["meta"], "merged": 1}}
             continue
