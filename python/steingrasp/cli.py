@@ -343,6 +343,16 @@ def _cmd_experiment_run(args: argparse.Namespace) -> int:
     )
     for name, err in result["failed"].items():
         print(f"steingrasp: task {name} failed: {err}", file=sys.stderr)
+    from .experiment.split_report import build_split_report, is_split_run
+
+    if is_split_run(args.out):
+        summary = build_split_report(args.out, title=f"Experiment on {args.objects}")
+        if not args.quiet:
+            print(f"done {len(result['done'])}, already there {len(result['skipped'])} in "
+                  f"{result['elapsed_s']:.0f} s; wrote {Path(args.out) / 'README.md'}")  # fmt: skip
+            for m, s in summary["methods"].items():
+                print(f"  {m:15s} mean {s['mean']:.3f} over {summary['groups']} groups")
+        return 1 if result["failed"] else 0
     report = build_report(args.out)
     if not args.quiet:
         print(f"done {len(result['done'])}, already there {len(result['skipped'])} in "
@@ -354,7 +364,12 @@ def _cmd_experiment_run(args: argparse.Namespace) -> int:
 
 def _cmd_experiment_report(args: argparse.Namespace) -> int:
     from .experiment import build_report
+    from .experiment.split_report import build_split_report, is_split_run
 
+    if is_split_run(args.run):
+        build_split_report(args.run, args.output, title=args.title)
+        print(f"wrote {Path(args.output or args.run) / 'README.md'}")
+        return 0
     build_report(args.run, args.output)
     print(f"wrote {Path(args.output or args.run) / 'report.md'}")
     return 0
@@ -526,6 +541,7 @@ def build_parser() -> argparse.ArgumentParser:
     xp = xsub.add_parser("report", help="rebuild the report of a run folder")
     xp.add_argument("run", type=Path)
     xp.add_argument("-o", "--output", type=Path, default=None)
+    xp.add_argument("--title", default="Test split report", help="title of a split run's report")
     xp.set_defaults(func=_cmd_experiment_report)
     return p
 

@@ -1,0 +1,113 @@
+"""How many of the old evaluator's labels flip under the current one, by reason.
+
+The old evaluator (before the grasp-pose penetration check and the 6.8 s shake) labelled
+``data/ycb_train``. This script draws a seeded sample of its groups, runs every grasp of each
+through the current protocol (the full trial, not only the changed phases, so flips from the
+MuJoCo version are counted too) and writes ``reports/relabel/`` (``flips.json``, ``README.md``):
+a table of old reason × new reason, and the old positives that the new protocol fails.
+
+Usage (from the repository root, ``. .venv/bin/activate``)::
+
+    python scripts/relabel_old_labels.py --data data/ycb_train --groups 40 --out reports/relabel
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+from pathlib import Path
+
+import numpy as np
+from steingrasp import sim
+from steingrasp.data.shards import load_shards
+from steingrasp.objects import ycb_mesh
+from steingrasp.sim.runner import run_all
+from tqdm import tqdm
+
+
+def relabel(shard: dict) -> list[str]:
+    """New reasons of every grasp of an old shard, in its order."""
+    from steingrasp.sim.inputs import split_params
+
+    obj = shard["meta"]["group"]["object"]
+    scene_kw, params = split_params({})
+    outcomes = run_all(
+        ycb_mesh(obj), shard["object_pose"], float(shard["table_z"]), scene_kw, params,
+        shard["poses"], shard["widths"],
+    )  # fmt: skip
+    return [o.reason for o in outcomes]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=Path("data/ycb_train"))
+    ap.add_argument("--groups", type=int, default=40, help="groups drawn (seeded)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=Path("reports/relabel"))
+    args = ap.parse_args()
+
+    shards = load_shards(args.data)
+    pick = np.random.default_rng(args.seed).choice(len(shards), args.groups, replace=False)
+    table: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
+    per_group = []
+    for i in tqdm(sorted(pick.tolist()), desc="groups", unit="group"):
+        s = shards[i]
+        old = [s["meta"]["reasons"][k] for k in s["reasons"]]
+        new = relabel(s)
+        for a, b in zip(old, new, strict=True):
+            table[a][b] += 1
+        per_group.append({
+            "group": s["meta"]["group"], "grasps": len(old),
+            "old_positives": sum(r == "success" for r in old),
+            "new_positives": sum(r == "success" for r in new),
+            "mujoco_then": s["meta"]["versions"]["mujoco"],
+        })  # fmt: skip
+    old_reasons = [r for r in sim.REASONS if r in table]
+    result = {
+        "data": str(args.data), "groups": len(per_group), "seed": args.seed,
+        "grasps": int(sum(g["grasps"] for g in per_group)),
+        "table": {a: dict(table[a]) for a in old_reasons}, "per_group": per_group,
+        "mujoco_now": __import__("mujoco").__version__,
+    }  # fmt: skip
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "flips.json").write_text(json.dumps(result, indent=1) + "\n")
+    (args.out / "README.md").write_text(render(result))
+    print(render(result))
+
+
+def render(r: dict) -> str:
+    """The report's markdown."""
+    new = list(sim.REASONS)
+    lines = [
+        "# Old labels under the current evaluator",
+        "",
+        f"{r['groups']} groups drawn from `{r['data']}` (seed {r['seed']}), all "
+        f"{r['grasps']} of their grasps run through the current protocol (MuJoCo "
+        f"{r['mujoco_now']}; the labels were made with MuJoCo "
+        f"{r['per_group'][0]['mujoco_then']}). Rows: the old reason; columns: the new one.",
+        "Made with `python scripts/relabel_old_labels.py --data data/ycb_train --groups "
+        f"{r['groups']} --out reports/relabel`.",
+        "",
+        "| old \\ new | " + " | ".join(new) + " | flipped |",
+        "|---|" + "---:|" * (len(new) + 1),
+    ]
+    for a, row in r["table"].items():
+        total = sum(row.values())
+        flipped = total - row.get(a, 0)
+        cells = " | ".join(str(row.get(b, 0)) for b in new)
+        lines.append(f"| {a} | {cells} | {flipped} of {total} ({flipped / total:.0%}) |")
+    old_pos = sum(g["old_positives"] for g in r["per_group"])
+    new_pos = sum(g["new_positives"] for g in r["per_group"])
+    kept = r["table"].get("success", {}).get("success", 0)
+    lines += [
+        "",
+        f"Positives: {old_pos} old, {new_pos} new; {kept} of the old positives still hold "
+        f"({kept / max(old_pos, 1):.0%}), {new_pos - kept} new ones were failures before.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
