@@ -249,4 +249,4 @@ def test_render_trial_writes_a_contact_sheet(narrow_box, tmp_path):
     import matplotlib.image
 
     img = matplotlib.image.imread(png)
-    assert img.shape[0] == 240 and img.shape[1] == 5 * 320
+    assert img.shape[0] == 240 and img.shape[1] == 6 * 320  # start, grasp pose, 4 phases

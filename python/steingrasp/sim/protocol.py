@@ -327,8 +327,9 @@ def run_trial(
         The planned finger opening, m, in [0, 0.08].
     params : TrialParams, optional
     on_phase : callable, optional
-        Called as ``on_phase(name)`` at the end of each phase ("start", "approach", "close",
-        "lift", "shake"), e.g. to render frames.
+        Called as ``on_phase(name)`` at the end of each phase ("start", "grasp_pose" (the hand
+        placed at the grasp for the penetration check), "approach", "close", "lift",
+        "shake"), e.g. to render frames.
 
     Returns
     -------
@@ -361,6 +362,7 @@ def run_trial(
 
     # The grasp pose itself, checked statically: where a real hand cannot be.
     tr.place_hand(grasp, q_open)
+    note("grasp_pose")
     depth, into = tr.hand_penetration()
     pen = dict(grasp_penetration=depth, penetrated=into)
     if depth > p.grasp_penetration:

@@ -22,6 +22,9 @@ def render_trial(
     width: float,
     path: str | Path,
     size: tuple[int, int] = (240, 320),
+    distance: float = 0.9,
+    see_through: bool = False,
+    caption: str | None = None,
     **params,
 ) -> Outcome:
     """Runs one trial and writes a contact sheet of its phases to ``path`` (PNG).
@@ -38,6 +41,14 @@ def render_trial(
         Output PNG; one frame per phase reached, left to right.
     size : (int, int)
         Frame (height, width), pixels.
+    distance : float
+        Camera distance from the object, m (0.9 frames the whole lift; about 0.4 shows a
+        small object's contacts).
+    see_through : bool
+        Draw the object half transparent, so that fingers inside it show.
+    caption : str, optional
+        With a caption, the sheet is a figure with each frame titled by its phase, the
+        caption and the outcome above them; without, the bare frames side by side.
     **params
         As for :func:`steingrasp.sim.evaluate`.
 
@@ -52,16 +63,39 @@ def render_trial(
     scene_kw, trial = split_params(params)
     model, h = build_scene(mesh, pose, table_z, **scene_kw)
     data = mujoco.MjData(model)
+    if see_through:
+        model.geom_rgba[model.geom_bodyid == h.object_body, 3] = 0.45
+    model.vis.headlight.ambient[:] = 0.35
+    model.vis.headlight.diffuse[:] = 0.7
     cam = mujoco.MjvCamera()
-    cam.lookat[:] = pose[:3, 3] + [0.0, 0.0, 0.18]
-    cam.distance, cam.azimuth, cam.elevation = 0.9, 135.0, -15.0
-    frames = []
+    cam.lookat[:] = pose[:3, 3] + [0.0, 0.0, 0.18 * distance / 0.9]
+    cam.distance, cam.azimuth, cam.elevation = float(distance), 135.0, -15.0
+    frames, names = [], []
     with mujoco.Renderer(model, *size) as r:
 
         def grab(name: str) -> None:
             r.update_scene(data, cam)
             frames.append(r.render().copy())
+            names.append(name.replace("_", " "))
 
         out = run_trial(model, data, h, poses[0], float(widths[0]), trial, on_phase=grab)
-    matplotlib.image.imsave(Path(path), np.concatenate(frames, axis=1))
+    if caption is None:
+        matplotlib.image.imsave(Path(path), np.concatenate(frames, axis=1))
+        return out
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2.2 * len(frames), 2.1), constrained_layout=True)
+    FigureCanvasAgg(fig)
+    for i, (img, name) in enumerate(zip(frames, names, strict=True)):
+        ax = fig.add_subplot(1, len(frames), i + 1)
+        ax.imshow(img)
+        ax.set_title(name, fontsize=8)
+        ax.set_axis_off()
+    depth = "" if not np.isfinite(out.grasp_penetration) else (
+        f"; deepest at the grasp pose {out.grasp_penetration * 1000:.1f} mm"
+        + (f" into the {out.penetrated}" if out.penetrated else "")
+    )  # fmt: skip
+    fig.suptitle(f"{caption}: {out.reason.replace('_', ' ')}{depth}", fontsize=9)
+    fig.savefig(Path(path), dpi=110)
     return out
