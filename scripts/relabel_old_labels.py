@@ -100,14 +100,26 @@ def render(r: dict) -> str:
     old_pos = sum(g["old_positives"] for g in r["per_group"])
     new_pos = sum(g["new_positives"] for g in r["per_group"])
     kept = r["table"].get("success", {}).get("success", 0)
+    total = r["grasps"]
+    lost, gained = old_pos - kept, new_pos - kept
     lines += [
         "",
         f"Positives: {old_pos} old, {new_pos} new; {kept} of the old positives still hold "
-        f"({kept / max(old_pos, 1):.0%}), {new_pos - kept} new ones were failures before.",
+        f"({kept / max(old_pos, 1):.0%}), {gained} new ones were failures before.",
+        f"Labels that flip: {lost + gained} of {total} ({(lost + gained) / total:.1%}): "
+        f"{lost} positives become failures, {gained} failures become positives; every other "
+        "change is a failure that now fails for another reason (most often at the grasp pose, "
+        "where the old protocol never looked).",
         "",
     ]
     return "\n".join(lines)
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    if len(sys.argv) == 3 and sys.argv[1] == "--render-only":  # rewrite README.md from flips.json
+        folder = Path(sys.argv[2])
+        (folder / "README.md").write_text(render(json.loads((folder / "flips.json").read_text())))
+    else:
+        main()

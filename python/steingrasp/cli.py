@@ -221,6 +221,15 @@ def _cmd_data_generate(args: argparse.Namespace) -> int:
     return 1 if result["failed"] else 0
 
 
+def _cmd_data_summary(args: argparse.Namespace) -> int:
+    import json
+
+    from .data.shards import load_shards, summarise_shards
+
+    print(json.dumps(summarise_shards(load_shards(args.folder)), indent=1))
+    return 0
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     import json
 
@@ -482,6 +491,9 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--limit", type=int, default=0, help="only the first N groups (0: all)")
     gen.add_argument("-q", "--quiet", action="store_true")
     gen.set_defaults(func=_cmd_data_generate)
+    summ = dsub.add_parser("summary", help="counts of a dataset folder (groups, grasps, reasons)")
+    summ.add_argument("folder", type=Path, help="dataset folder of shards")
+    summ.set_defaults(func=_cmd_data_summary)
 
     tr = sub.add_parser("train", help="train the energy-based model on a dataset")
     tr.add_argument(

@@ -85,6 +85,24 @@ def load_shards(folder) -> list[dict]:
     return [load_shard(p) for p in paths]
 
 
+def summarise_shards(shards: list[dict]) -> dict:
+    """Counts of a dataset: groups, objects, grasps, positives and the outcome reasons (each
+    shard's own reason list decodes its indices, so shards of older evaluators count right)."""
+    reasons: dict[str, int] = {}
+    for s in shards:
+        names = s["meta"]["reasons"]
+        for i, n in zip(*np.unique(s["reasons"], return_counts=True), strict=True):
+            reasons[names[int(i)]] = reasons.get(names[int(i)], 0) + int(n)
+    return {
+        "groups": len(shards),
+        "objects": len({s["meta"]["group"]["object"] for s in shards}),
+        "grasps": int(sum(len(s["labels"]) for s in shards)),
+        "positives": int(sum(int(s["labels"].sum()) for s in shards)),
+        "groups_with_a_positive": int(sum(bool(s["labels"].any()) for s in shards)),
+        "reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
+    }
+
+
 #: Per-grasp arrays, concatenated when shards of one group are merged.
 GRASP_ARRAYS = ("poses", "widths", "matching_errors", "collision_free", "labels", "reasons")
 

@@ -187,6 +187,10 @@ def render_markdown(s: dict, title: str) -> str:
         f"{s['seeds']} seeds each (the naive grasp is deterministic: one trial per group); "
         f"run by commit {commits}. Intervals: 95 % bootstrap over objects.",
         "",
+        "The rule ([docs/splits.md](../../docs/splits.md)): every choice is made on the "
+        "validation split; the test split is run once per released default and its number is "
+        "reported as it falls. Nothing was tuned to this table.",
+        "",
         "## Mean group success",
         "",
         "| method | all | 95 % | " + " | ".join(f"{k} | 95 %" for k in sources) + " |",
