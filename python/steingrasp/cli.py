@@ -132,11 +132,17 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if args.top:
         grasps = grasps.top(args.top)
     outcomes = sim.evaluate(args.scene, grasps, workers=args.workers, progress=not args.quiet)
-    print(f"{'#':>3s}  {'width':>7s}  {'reason':20s} {'finger gap':>10s} {'lift':>7s}")
+
+    def mm(x: float) -> str:
+        return f"{x * 1000:.1f} mm" if x == x else "–"  # NaN: the trial ended before
+
+    print(f"{'#':>3s}  {'width':>8s}  {'reason':20s}  {'inside at grasp':>15s}  "
+          f"{'finger gap':>10s}  {'lift':>8s}")  # fmt: skip
     for i, o in enumerate(outcomes):
+        inside = mm(o.grasp_penetration) + (f" ({o.penetrated})" if o.penetrated else "")
         print(
-            f"{i + 1:3d}  {grasps.widths[i] * 1000:5.1f}mm  {o.reason:20s} "
-            f"{o.finger_gap * 1000:8.1f}mm {o.lift_height:7.3f}"
+            f"{i + 1:3d}  {mm(grasps.widths[i]):>8s}  {o.reason:20s}  {inside:>15s}  "
+            f"{mm(o.finger_gap):>10s}  {mm(o.lift_height):>8s}"
         )
     wins = sum(o.success for o in outcomes)
     print(f"{wins} of {len(outcomes)} grasps held the object")
