@@ -20,6 +20,7 @@ Run from the repository root::
 from __future__ import annotations
 
 import argparse
+import collections
 import datetime as dt
 import hashlib
 import importlib.metadata
@@ -410,6 +411,33 @@ def collision_hulls(model: Model, meshdir: Path) -> dict[str, trimesh.Trimesh]:
     return hulls
 
 
+def geom_parts(model: Model, meshdir: Path) -> list[tuple[str, str, trimesh.Trimesh]]:
+    """One convex part per collision geom, exactly the shapes MuJoCo collides (it takes a mesh
+    geom's convex hull; a box is its own hull).
+
+    Parameters
+    ----------
+    model : Model
+        Parsed ``hand.xml``.
+    meshdir : Path
+        Directory holding the mesh files.
+
+    Returns
+    -------
+    list of (str, str, Trimesh)
+        ``(part name, body part it moves with, hull)``, hand body frame at q = 0, metres; the
+        first geom of a body is named after the body (``palm``, ``left_finger``, ...), the
+        others ``<body part>_<i>``.
+    """
+    out = []
+    for part, body in PART_BODIES.items():
+        geoms = [g for g in model.geoms if g.body == body and not g.visual]
+        for i, g in enumerate(geoms):
+            name = part if i == 0 else f"{part}_{i}"
+            out.append((name, part, convex_part(geom_points(g, meshdir))))
+    return out
+
+
 def geom_hull_planes(model: Model, meshdir: Path, body: str) -> list[tuple[str, np.ndarray]]:
     """Supporting planes of each collision geom of ``body`` (MuJoCo's per-geom hulls).
 
@@ -739,6 +767,19 @@ def part_dict(name: str, sign: int, mesh: trimesh.Trimesh) -> dict:
     }
 
 
+def package_version() -> str:
+    """The installed version of the source package, or (rebuilding from the bundled copy without
+    it) the version the bundled ``SOURCE.md`` records."""
+    try:
+        return importlib.metadata.version(PACKAGE)
+    except importlib.metadata.PackageNotFoundError:
+        text = (DEFAULT_OUT / "SOURCE.md").read_text()
+        match = re.search(rf"`{PACKAGE}` ([0-9][^ ]*) \(PyPI\)", text)
+        if match is None:
+            raise
+        return match.group(1)
+
+
 def sha256(path: Path) -> str:
     """Hex sha256 of a file."""
     return hashlib.sha256(path.read_bytes()).hexdigest()
@@ -795,7 +836,7 @@ def write_source_md(out: Path, files: list[str], date: str) -> None:
     date : str
         ISO date recorded as the extraction date.
     """
-    version = importlib.metadata.version(PACKAGE)
+    version = package_version()
     licence = (out / "LICENSE").read_text()
     assert "Apache License" in licence and "Version 2.0" in licence
     rows = "\n".join(f"| `{f}` | `{sha256(out / f)}` |" for f in files)
@@ -831,7 +872,7 @@ meshes, the inner-surface point cloud, preshapes and SDF settings, all in the ha
     (out / "SOURCE.md").write_text(text)
 
 
-def build_description(model, hulls, visuals, spacing) -> dict:
+def build_description(model, hulls, parts, visuals, spacing) -> dict:
     """Assemble the ``steingrasp.gripper/1`` dictionary.
 
     Parameters
@@ -839,7 +880,11 @@ def build_description(model, hulls, visuals, spacing) -> dict:
     model : Model
         Parsed ``hand.xml``.
     hulls : dict of str to Trimesh
-        Collision hulls at q = 0, hand body frame.
+        Hull of each body's collision geoms at q = 0, hand body frame: the pad faces, the
+        closed gap and the inner surface come from these.
+    parts : list of (str, str, Trimesh)
+        The solid parts, one per collision geom (:func:`geom_parts`): the planner's collision
+        model is MuJoCo's, shape for shape.
     visuals : list of dict
         Output of :func:`visual_parts`.
     spacing : float
@@ -864,7 +909,7 @@ def build_description(model, hulls, visuals, spacing) -> dict:
         "format": "steingrasp.gripper/1",
         "name": "franka_panda",
         "source": f"MuJoCo Menagerie franka_emika_panda/hand.xml via {PACKAGE} "
-        f"{importlib.metadata.version(PACKAGE)} (Apache-2.0); see SOURCE.md",
+        f"{package_version()} (Apache-2.0); see SOURCE.md",
         "mjcf": MJCF,
         "frame": "hand body frame of hand.xml (its own quat ignored): origin at the flange, "
         "+z approach (palm to fingertips), fingers close along +-y, fingers at q = 0 (closed)",
@@ -874,7 +919,7 @@ def build_description(model, hulls, visuals, spacing) -> dict:
         "closed_gap": round(gap, DECIMALS),
         "max_width": round(max_width, DECIMALS),
         "preshapes": rounded(PRESHAPES),
-        "parts": [part_dict(p, signs[p], hulls[p]) for p in PART_BODIES],
+        "parts": [part_dict(name, signs[body], hull) for name, body, hull in parts],
         "visual_parts": visuals,
         "inner_surface": {
             "spacing": spacing,
@@ -919,16 +964,20 @@ def check(desc: dict) -> None:
     desc : dict
         Output of :func:`build_description`.
     """
-    parts = {p["name"]: p for p in desc["parts"]}
     s = desc["inner_surface"]
     points, signs = np.asarray(s["points"]), np.asarray(s["closing_sign"])
     left, right, palm = points[signs == 1], points[signs == -1], points[signs == 0]
-    hulls = {n: trimesh.Trimesh(p["vertices"], p["faces"]) for n, p in parts.items()}
-    for name, pts in (("left_finger", left), ("right_finger", right), ("palm", palm)):
-        dist = hull_distance(hull_planes(hulls[name]), pts)
-        assert len(pts) > 0 and np.all(np.abs(dist) <= TOL_ON_SURFACE), name
-        on = trimesh.proximity.closest_point(hulls[name], pts)[1]
-        assert on.max() <= TOL_ON_SURFACE, f"{name} points off the hull surface"
+    by_sign = collections.defaultdict(list)
+    for p in desc["parts"]:
+        by_sign[p["closing_sign"]].append(np.asarray(p["vertices"]))
+    for sign, pts in ((1, left), (-1, right), (0, palm)):
+        # Each inner-surface point lies on the hull of its body's parts (the pad plane: the
+        # pad boxes' faces, 0 to 1.5 mm apart, are matched as one flat face).
+        body = convex_part(np.vstack(by_sign[sign]))
+        dist = hull_distance(hull_planes(body), pts)
+        assert len(pts) > 0 and np.all(np.abs(dist) <= TOL_ON_SURFACE), sign
+        on = trimesh.proximity.closest_point(body, pts)[1]
+        assert on.max() <= TOL_ON_SURFACE, f"closing sign {sign}: points off the hull surface"
     mirror = left * np.array([1.0, -1.0, 1.0])
     assert len(mirror) == len(right)
     assert np.abs(np.sort(mirror, axis=0) - np.sort(right, axis=0)).max() < 1e-6
@@ -1028,6 +1077,11 @@ def parse_args() -> argparse.Namespace:
     """Command-line arguments."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output directory")
+    parser.add_argument(
+        "--src", type=Path, default=None,
+        help=f"folder of hand.xml and its meshes (default: {PACKAGE}'s Menagerie copy; the "
+        "bundled assets/grippers/franka_panda holds the same files, see SOURCE.md)",
+    )  # fmt: skip
     parser.add_argument("--plot", type=Path, default=DEFAULT_PLOT, help="sanity plot (PNG)")
     parser.add_argument("--no-plot", action="store_true", help="skip the sanity plot")
     parser.add_argument("--spacing", type=float, default=SPACING, help="inner-surface grid [m]")
@@ -1040,18 +1094,24 @@ def parse_args() -> argparse.Namespace:
 def main() -> None:
     """Build the assets and print what was written."""
     args = parse_args()
-    import envpool_assets_mujoco_large
+    if args.src is None:
+        import envpool_assets_mujoco_large
 
-    src = Path(envpool_assets_mujoco_large.__file__).parent / SUBDIR
+        src = Path(envpool_assets_mujoco_large.__file__).parent / SUBDIR
+    else:
+        src = args.src
     model = parse_mjcf(src / MJCF)
     meshdir = src / model.meshdir
     hulls = collision_hulls(model, meshdir)
     visuals = visual_parts(model, meshdir, closing_signs(model))
-    desc = build_description(model, hulls, visuals, args.spacing)
+    desc = build_description(model, hulls, geom_parts(model, meshdir), visuals, args.spacing)
     check(desc)
     body = PART_BODIES["left_finger"]
     protrusion = hull_vs_geoms(model, meshdir, body, hulls["left_finger"])
-    files = copy_sources(src, args.out, model)
+    if src.resolve() == args.out.resolve():  # rebuilt from the bundled copy: nothing to copy
+        files = [MJCF, "LICENSE"] + [f"{model.meshdir}/{f}" for f in model.mesh_files.values()]
+    else:
+        files = copy_sources(src, args.out, model)
     dump_json(desc, args.out / "gripper.json")
     write_source_md(args.out, files, args.date)
     for rel in [*files, "gripper.json", "SOURCE.md"]:
