@@ -407,7 +407,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--method",
         default=None,
         help="hybrid+rerank3 (default), hybrid+rerank, hybrid+fallback, hybrid+cost+fallback, "
-        "hybrid+cost, hybrid, hybrid-metrics, ebm or as-icp (no model)",
+        "hybrid+cost, hybrid, hybrid-metrics, ebm, as-icp, proposals or as-icp+proposals (the "
+        "last three without a model)",
     )
     pl.add_argument(
         "--model",

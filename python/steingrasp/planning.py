@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _core
-from .grasps import GraspSet, pose_from_tq
+from .grasps import GraspSet, pose_from_tq, tq_from_pose
 from .grippers import DEFAULT_GRIPPER, load_gripper
 from .io import as_cloud, load_cloud
 
@@ -100,13 +100,56 @@ def _plan_as_icp(
     return result, {"svgd_s": t1 - t0, "ranking_s": t2 - t1}
 
 
+def _proposal_states(cloud, gripper, table_z, centroid, viewpoint, seed: int) -> np.ndarray:
+    """The heuristic proposals (:mod:`steingrasp.proposals`) as core states ``(m, 7)``."""
+    from .proposals import proposals
+
+    centre = np.asarray(cloud.mean(axis=0) if centroid is None else centroid, dtype=float)
+    reach = float(np.asarray(gripper.hull_vertices(0))[:, 2].max())
+    poses = proposals(cloud, table_z, centre, viewpoint, gripper.tcp, reach,
+                      gripper.max_width, seed=seed)  # fmt: skip
+    t, q = tq_from_pose(poses)
+    return np.hstack([t, q])
+
+
+def _plan_proposals(
+    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance
+) -> tuple[dict, dict]:
+    """The heuristic proposals alone, ranked as AS-ICP ranks its particles (no optimisation)."""
+    t0 = time.perf_counter()
+    run = _core.SteinIcp(cloud, gripper, [0], table_z, centroid, {**params, "particles": 1},
+                         threads, viewpoint, occlusion_tolerance)  # fmt: skip
+    states = _proposal_states(cloud, gripper, table_z, centroid, viewpoint, int(params["seed"]))
+    t1 = time.perf_counter()
+    result = run.rank(states)
+    return result, {"proposals_s": t1 - t0, "ranking_s": time.perf_counter() - t1}
+
+
+def _plan_as_icp_proposals(
+    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance
+) -> tuple[dict, dict]:
+    """AS-ICP's particles and the heuristic proposals in one pool, ranked together."""
+    t0 = time.perf_counter()
+    run = _core.SteinIcp(cloud, gripper, list(range(len(gripper.widths))), table_z, centroid,
+                         params, threads, viewpoint, occlusion_tolerance)  # fmt: skip
+    run.run()
+    t1 = time.perf_counter()
+    extra = _proposal_states(cloud, gripper, table_z, centroid, viewpoint, int(params["seed"]))
+    result = run.rank(np.vstack([run.states, extra]))
+    return result, {"svgd_s": t1 - t0, "ranking_s": time.perf_counter() - t1}
+
+
 #: The method ``plan`` uses unless told otherwise: the experiment's best over all 440 groups
 #: (``reports/experiment``): the hybrid with AS-ICP's grasps as the fallback pool, the
 #: second-round model, and the final order of three models (rounds 1–3 of the data loop) behind
 #: a looser collision gate.
 DEFAULT_METHOD = "hybrid+rerank3"
 #: Method name -> planner: ``as-icp`` here, the learned ones from :mod:`steingrasp.hybrid`.
-METHODS: dict[str, Callable] = {"as-icp": _plan_as_icp}
+METHODS: dict[str, Callable] = {
+    "as-icp": _plan_as_icp,
+    "proposals": _plan_proposals,
+    "as-icp+proposals": _plan_as_icp_proposals,
+}
 
 
 def _register_learned() -> None:
@@ -143,7 +186,9 @@ def plan(
         The object's observed points, world frame (+z up), metres. Segment the object first:
         every point is treated as the object.
     method : str
-        One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"ebm"``,
+        One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"proposals"`` (the
+        heuristic proposals of :mod:`steingrasp.proposals`, ranked by the same checks as
+        AS-ICP's particles; no model), ``"as-icp+proposals"`` (both in one pool), ``"ebm"``,
         ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"``,
         ``"hybrid+cost+fallback"``, ``"hybrid+rerank"`` or ``"hybrid+rerank3"`` (the default,
         :data:`DEFAULT_METHOD`);
