@@ -20,8 +20,8 @@ from ..data.generate import Group
 
 #: Methods of the experiment: the naive baseline and the planner's methods.
 ALL_METHODS = (
-    "naive", "as-icp", "proposals", "as-icp+proposals", "ebm", "hybrid-metrics", "hybrid", "hybrid+cost", "hybrid+fallback",
-    "hybrid+cost+fallback", "hybrid+rerank", "hybrid+rerank3",
+    "naive", "as-icp", "proposals", "as-icp+proposals", "ebm", "hybrid-metrics", "hybrid",
+    "hybrid+cost", "hybrid+fallback", "hybrid+cost+fallback", "hybrid+rerank", "hybrid+rerank3",
 )  # fmt: skip
 #: Methods that take an energy model, written ``METHOD:MODEL`` to name another model than the
 #: default (e.g. ``hybrid:ycb_round2``, the second-round model of the data loop).
