@@ -137,6 +137,28 @@ impl NearbyPoints {
             .filter(|l| (0..3).all(|k| l[k] >= lo[k] && l[k] <= hi[k]))
             .count()
     }
+
+    /// Number of the points between the pads within `radius` of the closing line: the line
+    /// through `tcp` (hand frame) along the closing `axis`, inside the gap of `preshape`. Unlike
+    /// the closing box, which also counts points at its corners (an edge the fingers slide
+    /// off), these lie where the pads meet when they close.
+    pub fn count_near_closing_line(
+        &self,
+        preshape: &Preshape,
+        tcp: &Vec3,
+        axis: &Vec3,
+        radius: f64,
+    ) -> usize {
+        let half = 0.5 * preshape.width;
+        self.local
+            .iter()
+            .filter(|l| {
+                let d = *l - tcp;
+                let along = d.dot(axis);
+                along.abs() <= half && (d - axis * along).norm_squared() <= radius * radius
+            })
+            .count()
+    }
 }
 
 /// Height of the gripper's lowest point above the table (`+∞` without a table).

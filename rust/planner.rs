@@ -70,6 +70,11 @@ pub struct PlanParams {
     /// With a viewpoint, a grasp holds only if its TCP lies at least this far behind the observed
     /// surface (inside the object, not grazing its front), metres.
     pub min_tcp_depth: f64,
+    /// Radius of the closing line's neighbourhood, metres (see `min_points_on_line`).
+    pub closing_line_radius: f64,
+    /// A grasp holds only with at least this many cloud points within `closing_line_radius` of
+    /// the closing line between the pads (0, the default, turns the test off).
+    pub min_points_on_line: usize,
     /// A pad point this close to the cloud touches it, metres.
     pub contact_distance: f64,
     /// A grasp holds only with this many touching points on each pad (0, the default, turns the
@@ -101,6 +106,8 @@ impl Default for PlanParams {
             power: 10.0,
             min_points_in_grasp: 10,
             min_tcp_depth: 0.01,
+            closing_line_radius: 0.005,
+            min_points_on_line: 0,
             contact_distance: 0.005,
             min_pad_contacts: 0,
             seed: 0,
@@ -150,6 +157,7 @@ impl PlanParams {
             ("power", self.power),
             ("contact_distance", self.contact_distance),
             ("min_tcp_depth", self.min_tcp_depth),
+            ("closing_line_radius", self.closing_line_radius),
         ] {
             if !v.is_finite() {
                 return Err(CoreError::invalid(format!(
@@ -189,6 +197,8 @@ pub struct Grasp {
     pub collision_free: bool,
     /// Cloud points inside the closing region between the pads.
     pub points_in_grasp: usize,
+    /// Cloud points within `closing_line_radius` of the closing line between the pads.
+    pub points_on_line: usize,
     /// How far the TCP lies behind the observed surface seen from the viewpoint, metres
     /// (negative: in front of it; NaN without a viewpoint or where the view saw nothing).
     pub tcp_depth: f64,
@@ -589,6 +599,12 @@ impl SteinIcp {
                         table_clearance: table,
                         collision_free: free,
                         points_in_grasp: near.count_in_closing_box(pre),
+                        points_on_line: near.count_near_closing_line(
+                            pre,
+                            &self.gripper.tcp,
+                            &self.gripper.closing_axis,
+                            p.closing_line_radius,
+                        ),
                         tcp_depth: self
                             .occlusion
                             .as_ref()
@@ -636,6 +652,7 @@ impl SteinIcp {
 fn holds(g: &Grasp, p: &PlanParams) -> bool {
     g.collision_free
         && g.points_in_grasp >= p.min_points_in_grasp
+        && g.points_on_line >= p.min_points_on_line
         && g.pad_contacts.0.min(g.pad_contacts.1) >= p.min_pad_contacts
         // NaN (no viewpoint, or nothing seen along the TCP's ray) passes.
         && !(g.tcp_depth < p.min_tcp_depth)

@@ -229,6 +229,8 @@ fn plan_params(params: Option<&Bound<'_, PyDict>>) -> PyResult<PlanParams> {
             "contact_distance" => p.contact_distance = as_f()?,
             "min_tcp_depth" => p.min_tcp_depth = as_f()?,
             "min_pad_contacts" => p.min_pad_contacts = as_u()?,
+            "closing_line_radius" => p.closing_line_radius = as_f()?,
+            "min_points_on_line" => p.min_points_on_line = as_u()?,
             "seed" => {
                 p.seed = v.extract::<u64>().map_err(|_| {
                     PyValueError::new_err("seed must be a non-negative integer below 2**64")
@@ -402,6 +404,10 @@ fn grasps_to_dict<'py>(py: Python<'py>, grasps: &[Grasp]) -> PyResult<Bound<'py,
     d.set_item(
         "points_in_grasp",
         int(|g| g.points_in_grasp as i64).into_pyarray(py),
+    )?;
+    d.set_item(
+        "points_on_line",
+        int(|g| g.points_on_line as i64).into_pyarray(py),
     )?;
     d.set_item("group", int(|g| g.group as i64).into_pyarray(py))?;
     let free: Vec<bool> = grasps.iter().map(|g| g.collision_free).collect();

@@ -872,7 +872,7 @@ meshes, the inner-surface point cloud, preshapes and SDF settings, all in the ha
     (out / "SOURCE.md").write_text(text)
 
 
-def build_description(model, hulls, parts, visuals, spacing) -> dict:
+def build_description(model, hulls, parts, visuals, spacing, name="franka_panda") -> dict:
     """Assemble the ``steingrasp.gripper/1`` dictionary.
 
     Parameters
@@ -883,8 +883,10 @@ def build_description(model, hulls, parts, visuals, spacing) -> dict:
         Hull of each body's collision geoms at q = 0, hand body frame: the pad faces, the
         closed gap and the inner surface come from these.
     parts : list of (str, str, Trimesh)
-        The solid parts, one per collision geom (:func:`geom_parts`): the planner's collision
-        model is MuJoCo's, shape for shape.
+        The solid parts: one per collision geom (:func:`geom_parts`; the planner's collision
+        model is then MuJoCo's, shape for shape), or one per body (the hulls above).
+    name : str
+        The gripper's name.
     visuals : list of dict
         Output of :func:`visual_parts`.
     spacing : float
@@ -907,7 +909,7 @@ def build_description(model, hulls, parts, visuals, spacing) -> dict:
     tcp = np.array([pads[:, 0].mean(), 0.0, pads[:, 2].mean()])
     return {
         "format": "steingrasp.gripper/1",
-        "name": "franka_panda",
+        "name": name,
         "source": f"MuJoCo Menagerie franka_emika_panda/hand.xml via {PACKAGE} "
         f"{package_version()} (Apache-2.0); see SOURCE.md",
         "mjcf": MJCF,
@@ -1076,7 +1078,16 @@ def summary(desc: dict, protrusion: tuple[float, float]) -> str:
 def parse_args() -> argparse.Namespace:
     """Command-line arguments."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output directory")
+    parser.add_argument(
+        "--out", type=Path, default=None,
+        help="output directory (default: assets/grippers/<name>)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--parts", choices=("body", "geom"), default="body",
+        help="solid parts: one hull per body (franka_panda, the default gripper) or one per "
+        "MuJoCo collision geom (franka_panda_geoms: the evaluator's shapes exactly)",
+    )  # fmt: skip
+    parser.add_argument("--name", default=None, help="gripper name (default: from --parts)")
     parser.add_argument(
         "--src", type=Path, default=None,
         help=f"folder of hand.xml and its meshes (default: {PACKAGE}'s Menagerie copy; the "
@@ -1104,18 +1115,39 @@ def main() -> None:
     meshdir = src / model.meshdir
     hulls = collision_hulls(model, meshdir)
     visuals = visual_parts(model, meshdir, closing_signs(model))
-    desc = build_description(model, hulls, geom_parts(model, meshdir), visuals, args.spacing)
+    if args.parts == "geom":
+        parts = geom_parts(model, meshdir)
+    else:
+        parts = [(p, p, hulls[p]) for p in PART_BODIES]
+    name = args.name or ("franka_panda" if args.parts == "body" else "franka_panda_geoms")
+    out = args.out or (DEFAULT_OUT.parent / name)
+    args.out = out
+    desc = build_description(model, hulls, parts, visuals, args.spacing, name)
     check(desc)
     body = PART_BODIES["left_finger"]
     protrusion = hull_vs_geoms(model, meshdir, body, hulls["left_finger"])
-    if src.resolve() == args.out.resolve():  # rebuilt from the bundled copy: nothing to copy
-        files = [MJCF, "LICENSE"] + [f"{model.meshdir}/{f}" for f in model.mesh_files.values()]
+    out.mkdir(parents=True, exist_ok=True)
+    if args.parts == "geom":  # a variant of the bundled hand: only its description
+        desc["mjcf"] = f"../franka_panda/{MJCF}"
+        dump_json(desc, out / "gripper.json")
+        (out / "SOURCE.md").write_text(
+            f"# {name}\n\n`gripper.json` describes the hand of `../franka_panda/` (same "
+            "`hand.xml`, meshes, licence and inner surface) with one solid part per MuJoCo "
+            "collision geom (the palm mesh, each finger mesh and its five pad boxes) instead of "
+            "one hull per body, so the planner's collision model is the evaluator's. Made with "
+            "`python scripts/build_gripper_assets.py --src assets/grippers/franka_panda "
+            f"--parts geom` ({args.date}).\n"
+        )
+        print(f"wrote {out / 'gripper.json'}")
     else:
-        files = copy_sources(src, args.out, model)
-    dump_json(desc, args.out / "gripper.json")
-    write_source_md(args.out, files, args.date)
-    for rel in [*files, "gripper.json", "SOURCE.md"]:
-        print(f"wrote {args.out / rel}")
+        if src.resolve() == out.resolve():  # rebuilt from the bundled copy: nothing to copy
+            files = [MJCF, "LICENSE"] + [f"{model.meshdir}/{f}" for f in model.mesh_files.values()]
+        else:
+            files = copy_sources(src, out, model)
+        dump_json(desc, out / "gripper.json")
+        write_source_md(out, files, args.date)
+        for rel in [*files, "gripper.json", "SOURCE.md"]:
+            print(f"wrote {out / rel}")
     if not args.no_plot:
         plot(desc, float(PRESHAPES[-1]), args.plot)
         print(f"wrote {args.plot}")

@@ -1,9 +1,11 @@
-"""The planner's collision model of the hand is the evaluator's: the same convex shapes.
+"""The planner's collision model of the hand against the evaluator's.
 
-``gripper.json``'s solid parts are one convex part per MuJoCo collision geom of ``hand.xml``
-(``scripts/build_gripper_assets.py``), so on a box the planner's signed distance (its exact
-distance to the parts, sampled at the box's surface points) and MuJoCo's own distance between
-the hand's and the box's geoms agree where it matters: near contact.
+``franka_panda_geoms``'s solid parts are one convex part per MuJoCo collision geom of
+``hand.xml`` (``scripts/build_gripper_assets.py --parts geom``), so on a box the planner's
+signed distance (its exact distance to the parts, sampled at the box's surface points) and
+MuJoCo's own distance between the hand's and the box's geoms agree near contact. The default
+``franka_panda`` has one hull per body, which is fatter than MuJoCo's hand: the test shows by
+how much.
 """
 
 from __future__ import annotations
@@ -23,9 +25,9 @@ from steingrasp.sim.scene import build_scene  # noqa: E402
 BOX = (0.05, 0.12, 0.06)
 
 
-@pytest.fixture(scope="module")
-def scene(tmp_path_factory):
-    """A box on a far-away table, the hand in MuJoCo, and the planner's gripper."""
+@pytest.fixture(scope="module", params=["franka_panda_geoms", "franka_panda"])
+def scene(request, tmp_path_factory):
+    """A box on a far-away table, the hand in MuJoCo, and a planner's gripper."""
     folder = tmp_path_factory.mktemp("collision_model")
     box = trimesh.creation.box(BOX)
     box.apply_translation([0.0, 0.0, BOX[2] / 2])
@@ -33,10 +35,8 @@ def scene(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("STEINGRASP_CACHE", str(folder / "cache"))
         model, h = build_scene(folder / "box.stl", np.eye(4), table_z=-0.5)
-    gripper = _core.Gripper(
-        asset_dir() / "grippers" / "franka_panda" / "gripper.json", folder / "sdf"
-    )
-    return model, h, gripper
+    path = asset_dir() / "grippers" / request.param / "gripper.json"
+    return model, h, _core.Gripper(path, folder / "sdf"), request.param
 
 
 def box_surface(step: float = 0.001) -> np.ndarray:
@@ -82,12 +82,15 @@ def near_contact_samples(model, h, gripper, n: int, seed: int = 0):
 
 
 def test_planner_and_evaluator_see_the_same_hand(scene):
-    model, h, gripper = scene
+    model, h, gripper, name = scene
     d = near_contact_samples(model, h, gripper, n=50)
     mj, planner = d[:, 0], d[:, 1]
     # The planner samples the box's surface, so it can only see less overlap (or more clearance)
     # than the exact distance between the shapes; never more, as a fatter hand model would.
-    assert (planner - mj).min() > -3e-4, np.sort(planner - mj)[:5]
+    if name == "franka_panda_geoms":
+        assert (planner - mj).min() > -3e-4, np.sort(planner - mj)[:5]
+    else:  # one hull per body: fatter than MuJoCo's hand near some contacts (here 0.9 mm)
+        assert (planner - mj).min() < -5e-4
     # Where MuJoCo has the hand 2 mm inside the box, the planner sees it inside too.
     deep = mj < -0.002
     assert deep.sum() >= 10 and (planner[deep] < 0.0).all()
@@ -96,10 +99,12 @@ def test_planner_and_evaluator_see_the_same_hand(scene):
 
 
 def test_solid_parts_are_the_collision_geoms(scene):
-    model, h, gripper = scene
+    model, h, gripper, name = scene
     import json
 
-    parts = json.loads((asset_dir() / "grippers" / "franka_panda" / "gripper.json").read_text())
+    if name != "franka_panda_geoms":
+        pytest.skip("the default gripper has one hull per body")
+    parts = json.loads((asset_dir() / "grippers" / name / "gripper.json").read_text())
     solid = model.geom_contype.astype(bool) | model.geom_conaffinity.astype(bool)
     trial = _Trial(model, mujoco.MjData(model), h)
     hand = [i for i in range(model.ngeom) if trial.hand_geom[i] and solid[i]]

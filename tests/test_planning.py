@@ -255,3 +255,30 @@ def test_rank_scores_given_poses_like_finish():
     assert len(again["width"]) == 8
     with pytest.raises(ValueError, match="poses"):
         run.rank(np.full((1, 7), np.nan))
+
+
+def test_points_on_the_closing_line_are_counted_and_can_be_required():
+    """A small block centred between the pads lies on the closing line; the same block in a
+    corner of the closing box is in the box but off the line, and ``min_points_on_line`` makes
+    only the first grasp hold."""
+    from steingrasp import _core
+    from steingrasp.grippers import load_gripper
+
+    g = load_gripper()
+    tcp = np.asarray(g.tcp)
+    # A 4 mm block of points; the hand at the identity pose (hand frame = world frame).
+    axes = np.linspace(-0.002, 0.002, 5)
+    block = np.stack(np.meshgrid(axes, axes, axes, indexing="ij"), -1).reshape(-1, 3)
+    pose = np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]])
+    counts = {}
+    for name, offset in (("centre", [0.0, 0.0, 0.0]), ("corner", [0.005, 0.0, 0.005])):
+        cloud = block + tcp + offset
+        for need in (0, 10):
+            params = {"particles": 1, "min_points_on_line": need, "closing_line_radius": 0.003}
+            run = _core.SteinIcp(cloud, g, [6], None, None, params)
+            r = run.rank(pose, [6])
+            counts[name, need] = (int(r["points_in_grasp"][0]), int(r["points_on_line"][0]),
+                                  bool(r["holds"][0]))  # fmt: skip
+    assert counts["centre", 0][:2] == (125, 125) and counts["centre", 10][2]
+    assert counts["corner", 0][0] == 125 and counts["corner", 0][1] == 0
+    assert counts["corner", 0][2] and not counts["corner", 10][2]
