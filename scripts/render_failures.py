@@ -68,7 +68,8 @@ def main() -> None:
                       "source": source_of(shard["object"]), "reason": reason,
                       "rerun_reason": o.reason,
                       "grasp_penetration": rec.get("grasp_penetration")})  # fmt: skip
-    (args.out / "failures.json").write_text(json.dumps(shown, indent=1) + "\n")
+    name = args.method.replace("+", "_")
+    (args.out / f"{name}__failures.json").write_text(json.dumps(shown, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -111,6 +111,14 @@ def summarise_split(shards: list[dict], runs: list[dict]) -> dict:
         "seeds": seeds,
         "commits": sorted({r.get("commit") or "unknown" for r in runs}),
         "dirty": any(r.get("dirty") for r in runs),
+        "invocations": [
+            {
+                "command": "steingrasp " + " ".join(r.get("argv", [])),
+                "commit": r.get("commit"),
+                "started": r.get("started"),
+            }
+            for r in runs
+        ],  # fmt: skip
         "methods": {},
         "paired": {},
         "reasons": {},
@@ -187,6 +195,15 @@ def render_markdown(s: dict, title: str) -> str:
         f"{s['seeds']} seeds each (the naive grasp is deterministic: one trial per group); "
         f"run by commit {commits}. Intervals: 95 % bootstrap over objects.",
         "",
+        "Made by (each line resumes the run; the commit is the checkout's at its start):",
+        "",
+        "```bash",
+        *[
+            f"{r['command']}   # {(r['commit'] or 'unknown')[:10]}, {r['started']}"
+            for r in s.get("invocations", [])
+        ],
+        "```",
+        "",
         "The rule ([docs/splits.md](../../docs/splits.md)): every choice is made on the "
         "validation split; the test split is run once per released default and its number is "
         "reported as it falls. Nothing was tuned to this table.",
@@ -259,6 +276,29 @@ def plot_split(s: dict, path: Path) -> Path:
     return path
 
 
+def _failure_gallery(folder: Path) -> str:
+    """A section with the contact sheets of ``scripts/render_failures.py`` in
+    ``folder/failures`` (empty when there are none)."""
+    records = []
+    for path in sorted((folder / "failures").glob("*__failures.json")):
+        method = path.name[: -len("__failures.json")]
+        try:
+            records += [(method, r) for r in json.loads(path.read_text())]
+        except (OSError, ValueError):
+            continue
+    if not records:
+        return ""
+    lines = ["## Typical failures", "",
+             "One trial per method and failure reason, the first of that reason in a seeded "
+             "shuffle of the method's trials (`scripts/render_failures.py`), replayed in MuJoCo "
+             "with the object half transparent. Frames: the pre-grasp, the grasp pose (where "
+             "the penetration is checked), then each phase reached.", ""]  # fmt: skip
+    for method, r in records:
+        lines += [f"**{method}**, {r['reason']} ({r['group']}, seed {r['seed']})", "",
+                  f"![{method} {r['reason']}](failures/{r['png']})", ""]  # fmt: skip
+    return "\n".join(lines)
+
+
 def is_split_run(run_dir) -> bool:
     """Whether a run's shards are of the frozen split's validation or test groups."""
     shards, _ = load_run(run_dir)
@@ -275,7 +315,7 @@ def build_split_report(run_dir, out_dir=None, title: str = "Test split report") 
     out = Path(out_dir or run_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "split_report.json").write_text(json.dumps(s, indent=1) + "\n")
-    (out / "README.md").write_text(render_markdown(s, title))
+    (out / "README.md").write_text(render_markdown(s, title) + _failure_gallery(out))
     if s["groups"]:
         plot_split(s, out / "success.png")
     return s

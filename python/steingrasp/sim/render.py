@@ -85,7 +85,7 @@ def render_trial(
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(2.2 * len(frames), 2.1), constrained_layout=True)
+    fig = Figure(figsize=(max(2.2 * len(frames), 5.0), 2.3), constrained_layout=True)
     FigureCanvasAgg(fig)
     for i, (img, name) in enumerate(zip(frames, names, strict=True)):
         ax = fig.add_subplot(1, len(frames), i + 1)
@@ -96,6 +96,6 @@ def render_trial(
         f"; deepest at the grasp pose {out.grasp_penetration * 1000:.1f} mm"
         + (f" into the {out.penetrated}" if out.penetrated else "")
     )  # fmt: skip
-    fig.suptitle(f"{caption}: {out.reason.replace('_', ' ')}{depth}", fontsize=9)
+    fig.suptitle(f"{caption}\n{out.reason.replace('_', ' ')}{depth}", fontsize=8)
     fig.savefig(Path(path), dpi=110)
     return out
