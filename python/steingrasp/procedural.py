@@ -206,9 +206,10 @@ def union_volume(hulls, samples: int = VOLUME_SAMPLES, seed: int = 0) -> float:
     return float(inside.mean() * np.prod(hi - lo))
 
 
-def _seeded(name: str, salt: str) -> np.random.Generator:
-    """A generator seeded by the object id and a purpose, independent of everything else."""
-    digest = hashlib.sha256(f"{name}/{salt}".encode()).digest()
+def seeded_rng(*parts) -> np.random.Generator:
+    """A generator seeded by ``parts`` (e.g. an object id and a purpose) through SHA-256, so a
+    draw depends on nothing else (not on the order or number of other draws)."""
+    digest = hashlib.sha256("/".join(map(str, parts)).encode()).digest()
     return np.random.default_rng(int.from_bytes(digest[:8], "little"))
 
 
@@ -230,7 +231,7 @@ def _prepare_geometry(name: str):
     factor = 1.0
     width = footprint_width(verts)
     if width > MAX_FOOTPRINT:
-        target = _seeded(name, "width").uniform(*TARGET_WIDTH)
+        target = seeded_rng(name, "width").uniform(*TARGET_WIDTH)
         factor = float(target / width)
     lo, hi = verts.min(axis=0), verts.max(axis=0)
     shift = np.array([-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]])
@@ -289,7 +290,7 @@ def prepare(name: str) -> Prepared:
     extents = np.ptp(verts, axis=0)
     footprint = footprint_width(verts)
     volume = union_volume(hulls, seed=_index(name))
-    density = float(np.exp(_seeded(name, "density").uniform(*np.log(DENSITY_RANGE))))
+    density = float(np.exp(seeded_rng(name, "density").uniform(*np.log(DENSITY_RANGE))))
     mass = max(density * volume, MIN_MASS)
     dropped = _drop_reason(extents, footprint, mass)
     folder.mkdir(parents=True, exist_ok=True)

@@ -25,7 +25,6 @@ Views (:func:`training_groups`, :func:`evaluation_groups`):
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
@@ -33,6 +32,7 @@ import numpy as np
 
 from .assets import asset_dir
 from .data.generate import Group
+from .procedural import seeded_rng
 from .views import DEFAULT_CAMERA_HEIGHTS, DEFAULT_YAWS_DEG
 
 FROZEN_FORMAT = "steingrasp.split/2"
@@ -116,13 +116,8 @@ def object_mesh(name: str) -> Path:
     return ycb_mesh(name)
 
 
-def _rng(*parts) -> np.random.Generator:
-    digest = hashlib.sha256("/".join(map(str, parts)).encode()).digest()
-    return np.random.default_rng(int.from_bytes(digest[:8], "little"))
-
-
 def _seed(*parts) -> int:
-    return int(_rng(*parts).integers(0, 2**31 - 1))
+    return int(seeded_rng(*parts).integers(0, 2**31 - 1))
 
 
 def evaluation_groups(names: list[str]) -> list[Group]:
@@ -152,7 +147,7 @@ def training_groups(names: list[str], views_per_object: int, seed: int = 0) -> l
     out = []
     for i in range(int(views_per_object)):
         for name in names:
-            rng = _rng(name, i, seed, "train-view")
+            rng = seeded_rng(name, i, seed, "train-view")
             draw = {k: float(rng.uniform(*r)) for k, r in TRAIN_VIEW_RANGES.items()}
             out.append(Group(
                 name, str(object_mesh(name)), draw["yaw_deg"], draw["camera_height"], i,
