@@ -14,6 +14,7 @@
 //! - [`occlusion`]: the unknown space behind the observed surface, seen from the viewpoint.
 //! - [`svgd`]: kernels, annealing, Adam and one SVGD step.
 //! - [`planner`]: the AS-ICP planner.
+//! - [`ebm`]: inference of the learned grasp energy (weights from torch's safetensors).
 //! - [`camera`]: a ray-casting depth camera for partial views.
 
 // Component loops over 3- and 7-vectors read better indexed; NaN-rejecting `!(x > 0.0)` checks
@@ -23,6 +24,7 @@
 pub mod camera;
 pub mod cloud;
 pub mod collision;
+pub mod ebm;
 pub mod error;
 pub mod gripper;
 pub mod icp;

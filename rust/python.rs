@@ -21,6 +21,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+mod ebm;
+
 /// A `(values (n,), gradients (n, k))` pair of arrays.
 type ValuesAndGradients<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 
@@ -803,6 +805,7 @@ fn voxel_downsample_py<'py>(
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGripper>()?;
     m.add_class::<PySteinIcp>()?;
+    m.add_class::<ebm::PyEbm>()?;
     m.add_function(wrap_pyfunction!(plan_as_icp, m)?)?;
     m.add_function(wrap_pyfunction!(matching_cost, m)?)?;
     m.add_function(wrap_pyfunction!(collision, m)?)?;

@@ -203,6 +203,8 @@ def _cmd_data_generate(args: argparse.Namespace) -> int:
 
     if args.views == "paper":
         groups = groups_for(_object_meshes(args.objects))
+    elif args.views == "eval":
+        groups = _eval_groups_view_major(_object_ids(args.objects))
     else:
         groups = training_groups(_object_ids(args.objects), args.views_per_object, args.view_seed)
     if args.limit:
@@ -225,6 +227,19 @@ def _cmd_data_generate(args: argparse.Namespace) -> int:
     for name, err in result["failed"].items():
         print(f"steingrasp: group {name} failed: {err}", file=sys.stderr)
     return 1 if result["failed"] else 0
+
+
+def _eval_groups_view_major(ids: list[str]) -> list:
+    """The frozen split's evaluation groups of ``ids`` (``splits.evaluation_groups``), the
+    objects in the experiment's seeded order and the views major, so that a partial run labels
+    one view of every object before a second."""
+    import numpy as np
+
+    from .splits import evaluation_groups
+
+    ids = [ids[i] for i in np.random.default_rng(0).permutation(len(ids))]
+    rank = {name: k for k, name in enumerate(ids)}
+    return sorted(evaluation_groups(ids), key=lambda g: (g.index, rank[g.object]))
 
 
 def _cmd_data_summary(args: argparse.Namespace) -> int:
@@ -478,9 +493,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--objects", default="train", help=f"{OBJECT_SETS}, or comma-separated object ids"
     )
     gen.add_argument(
-        "--views", choices=("random", "paper"), default="random",
+        "--views", choices=("random", "eval", "paper"), default="random",
         help="random: views drawn per group (camera distance, height, yaw, depth noise, missing "
-        "pixels; steingrasp.splits); paper: the paper's 8 noise-free views (default: random)",
+        "pixels; steingrasp.splits); eval: the frozen split's evaluation views (labelled pools "
+        "of validation objects, for choosing orders offline); paper: the paper's 8 noise-free "
+        "views (default: random)",
     )  # fmt: skip
     gen.add_argument("--views-per-object", type=int, default=1, help="random views per object")
     gen.add_argument("--view-seed", type=int, default=0, help="seed of the random views")

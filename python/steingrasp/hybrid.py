@@ -67,6 +67,11 @@ RERANK_MODELS = ((RERANK_MODEL, RERANK_MODEL_WEIGHT),)
 #: (144 unseen, 44 of its validation groups) the top grasp held in 63.8 % against 62.2 %
 #: (``benches/rerank_pool.py``), flat between weights 0.5 and 1.
 RERANK3_MODELS = (("ycb_round3", 1.0), (RERANK_MODEL, RERANK_MODEL_WEIGHT))
+#: ``as-icp+ebm``: AS-ICP's grasps over all preshapes, collision-free by the strict check first,
+#: then by the weighted mean of the min–max normalised energies of these ``(model, weight)``
+#: pairs (``params["rerank_models"]`` replaces them). The paper's weakly integrated baseline
+#: re-ranks the same pool by one model's energy plus the matching error (``hybrid-metrics``).
+POOL_MODELS = (("frozen_group", 1.0), ("ycb_round2", 1.0))
 #: Gate of the final order: table clearance above this (the core's default ``table_clearance``;
 #: a plan's own ``table_clearance`` replaces it),
 RERANK_TABLE_CLEARANCE = 0.003
@@ -329,6 +334,41 @@ def plan_hybrid_fallback(
     return pool, timing
 
 
+def plan_pool_rank(
+    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance,
+    *, models: tuple = POOL_MODELS,
+) -> tuple[dict, dict]:  # fmt: skip
+    """``as-icp+ebm``: AS-ICP over all preshapes (the pool its training data labels), ordered
+    collision-free first, then by the ensemble's normalised energies (:data:`POOL_MODELS`;
+    ``model=`` puts one model in their place)."""
+    from .planning import _plan_as_icp
+
+    params = dict(params)
+    if "model" in params:  # ``as-icp+ebm:MODEL``: that model alone
+        models = ((params.pop("model"), 1.0),)
+    models = _rerank_models(params.pop("rerank_models", models))
+    for name in ("energy_weight", "energy_decay", "error_weight"):  # no SVGD energy here
+        params.pop(name, None)
+    loaded = [(get_model(name), w) for name, w in models]
+    result, timing = _plan_as_icp(
+        cloud, gripper, table_z, centroid, params, threads, progress, viewpoint,
+        occlusion_tolerance,
+    )  # fmt: skip
+    t0 = time.perf_counter()
+    poses = np.asarray(result["poses"], float)
+    widths = np.asarray(result["width"], float)
+    energies = [ebm.energy(cloud, poses, widths) for (ebm, _), _ in loaded]
+    weights = [w for _, w in loaded]
+    combined = sum(w * _norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
+    free = np.asarray(result["collision_free"], bool)
+    order = np.lexsort((combined, ~free))
+    out = {k: np.asarray(v)[order] for k, v in result.items()}
+    out["energy"] = energies[0][order]
+    out["score"] = np.where(out["collision_free"], 1.0 - combined[order], 0.0)
+    load_s = sum(s for (_, s), _ in loaded)
+    return out, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
+
+
 def register(methods: dict) -> None:
     """Adds the learned methods to the planner registry."""
     methods["ebm"] = functools.partial(plan_learned, use_matching=False, costs=False)
@@ -339,6 +379,7 @@ def register(methods: dict) -> None:
     methods["hybrid+cost+fallback"] = functools.partial(plan_hybrid_fallback, costs=True)
     methods["hybrid+rerank"] = functools.partial(plan_hybrid_fallback, rerank=RERANK_MODELS)
     methods["hybrid+rerank3"] = functools.partial(plan_hybrid_fallback, rerank=RERANK3_MODELS)
+    methods["as-icp+ebm"] = plan_pool_rank
 
 
 __all__ = [
@@ -347,6 +388,7 @@ __all__ = [
     "plan_hybrid_fallback",
     "plan_hybrid_metrics",
     "plan_learned",
+    "plan_pool_rank",
     "register",
     "rerank_gate",
 ]

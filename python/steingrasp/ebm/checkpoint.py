@@ -13,30 +13,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ..assets import asset_dir
-from .model import FEATURE, GRIPPER_POINTS, OBJECT_POINTS, EnergyModel, GraspEBM
-
-#: Format tag of a model's JSON config.
-MODEL_FORMAT = "steingrasp.ebm/1"
-#: The default of the models shipped in ``assets/models/``: ``ycb_round2``, trained on both rounds
-#: of the data loop (``ycb_group``: the first round, AS-ICP's grasps only).
-DEFAULT_MODEL = "ycb_round2"
-
-
-def model_paths(model: str | Path) -> tuple[Path, Path]:
-    """``(weights, config)`` paths of a bundled model name or a ``.safetensors`` path."""
-    p = Path(model)
-    if p.suffix != ".safetensors":
-        p = asset_dir() / "models" / f"{model}.safetensors"
-    return p, p.with_suffix(".json")
-
-
-def check_weights_path(path) -> Path:
-    """``path`` as a Path; ValueError unless it ends in ``.safetensors``."""
-    weights = Path(path)
-    if weights.suffix != ".safetensors":
-        raise ValueError(f"model path must end in .safetensors, got {weights}")
-    return weights
+from .files import (
+    DEFAULT_MODEL,
+    FEATURE,
+    GRIPPER_POINTS,
+    MODEL_FORMAT,
+    OBJECT_POINTS,
+    check_weights_path,
+    model_paths,
+    read_config,
+)
+from .model import EnergyModel, GraspEBM
 
 
 def save_model(path, model: EnergyModel, gripper_points, widths, config: dict) -> Path:
@@ -73,18 +60,7 @@ def load_model(model: str | Path = DEFAULT_MODEL) -> GraspEBM:
     from safetensors import SafetensorError
     from safetensors.torch import load_file
 
-    weights, config_path = model_paths(model)
-    for p in (weights, config_path):
-        if not p.is_file():
-            raise FileNotFoundError(f"model file not found: {p}")
-    try:
-        config = json.loads(config_path.read_text())
-    except ValueError as e:
-        raise ValueError(f"{config_path}: not valid JSON ({e})") from e
-    if not isinstance(config, dict) or config.get("format") != MODEL_FORMAT:
-        raise ValueError(f"{config_path}: not a {MODEL_FORMAT} config")
-    if config.get("feature") != FEATURE or config.get("gripper_points") != GRIPPER_POINTS:
-        raise ValueError(f"{config_path}: made for another architecture ({config})")
+    weights, config = read_config(model)
     try:
         tensors = load_file(str(weights))
     except (SafetensorError, OSError, ValueError) as e:
@@ -99,3 +75,13 @@ def load_model(model: str | Path = DEFAULT_MODEL) -> GraspEBM:
     if "gripper_points" not in tensors or "widths" not in tensors:
         raise ValueError(f"{weights}: missing the gripper point sets")
     return GraspEBM(net, tensors["gripper_points"].numpy(), tensors["widths"].numpy(), config)
+
+
+__all__ = [
+    "DEFAULT_MODEL",
+    "MODEL_FORMAT",
+    "check_weights_path",
+    "load_model",
+    "model_paths",
+    "save_model",
+]

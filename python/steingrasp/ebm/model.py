@@ -11,13 +11,7 @@ import numpy as np
 import torch
 from torch import nn
 
-#: Points of the object cloud fed to the encoder (a seeded subset, with repeats if fewer).
-OBJECT_POINTS = 256
-#: Points of the gripper cloud per preshape (a fixed subset of inner-surface and hull points).
-#: The gripper encoder runs every SVGD iteration on every particle, so it is kept small.
-GRIPPER_POINTS = 32
-#: Width of each encoder's output feature (DESIGN.md: 64).
-FEATURE = 64
+from .files import FEATURE, GRIPPER_POINTS, OBJECT_POINTS, object_subset
 
 
 class PointNetEncoder(nn.Module):
@@ -86,13 +80,6 @@ def gripper_local_points(gripper, count: int = GRIPPER_POINTS, seed: int = 0) ->
         b = hull[rng.choice(len(hull), count - count // 2, replace=len(hull) < count - count // 2)]
         out.append(np.concatenate([a, b]))
     return np.stack(out)
-
-
-def object_subset(cloud: np.ndarray, count: int = OBJECT_POINTS, seed: int = 0) -> np.ndarray:
-    """A seeded subset of ``count`` points of a cloud ``(n, 3)`` (with repeats if n < count)."""
-    rng = np.random.default_rng(seed)
-    idx = rng.choice(len(cloud), count, replace=len(cloud) < count)
-    return np.asarray(cloud, dtype=np.float32)[idx]
 
 
 class GraspEBM:

@@ -22,6 +22,7 @@ from ..data.generate import Group
 ALL_METHODS = (
     "naive", "as-icp", "proposals", "as-icp+proposals", "ebm", "hybrid-metrics", "hybrid",
     "hybrid+cost", "hybrid+fallback", "hybrid+cost+fallback", "hybrid+rerank", "hybrid+rerank3",
+    "as-icp+ebm",
 )  # fmt: skip
 #: Methods that take an energy model, written ``METHOD:MODEL`` to name another model than the
 #: default (e.g. ``hybrid:ycb_round2``, the second-round model of the data loop).

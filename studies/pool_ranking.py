@@ -1,0 +1,197 @@
+"""Final orders of AS-ICP's candidate pool, measured offline on fully labelled pools.
+
+A pool shard (``steingrasp data generate --views eval``) holds every one of the 224 AS-ICP
+candidates of a group (planner seed 0), each lift-and-shaken. Any order of that pool can then be
+scored without simulating again: its top grasp's label is the group's outcome at seed 0, exactly
+what ``steingrasp experiment run`` would record for a method that plans AS-ICP with seed 0 and
+re-orders its grasps. Only validation pools may choose anything (docs/splits.md).
+
+Per candidate the script recomputes the core's checks (``SteinIcp.rank`` on the stored poses:
+clearances, unseen-space depth, points in the closing region) and each model's energy, caches
+them in ``features.npz`` beside the report, and prints the top-1 success of each order with a
+95 % bootstrap interval over objects.
+
+    python studies/pool_ranking.py --pool data/frozen_validation \
+        --models runs/models/frozen_group.safetensors,ycb_round2 --out reports/pool_ranking
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+from steingrasp import _core
+from steingrasp.data.shards import load_shard
+from steingrasp.grasps import tq_from_pose
+from steingrasp.grippers import DEFAULT_GRIPPER, load_gripper
+from steingrasp.planning import VIEW_CENTROID_WEIGHT, estimate_center
+
+CHECKS = ("object_clearance", "table_clearance", "occluded_depth", "points_in_grasp",
+          "points_on_line", "collision_free", "holds", "tcp_depth")  # fmt: skip
+
+
+def pool_checks(shard: dict, gripper) -> dict:
+    """The core's checks of the shard's stored poses, in the shard's order: ``{name: (m,)}``."""
+    cloud = np.asarray(shard["cloud"], float)
+    cam = np.asarray(shard["camera_pose"])[:3, 3]
+    centre = estimate_center(cloud, cam).tolist()
+    params = {"particles": 1, "iterations": 1, "seed": 0, "centroid_weight": VIEW_CENTROID_WEIGHT}
+    preshapes = list(range(len(gripper.widths)))
+    table = float(shard["table_z"])
+    run = _core.SteinIcp(cloud, gripper, preshapes, table, centre, params, 1, cam.tolist(), 0.01)
+    t, q = tq_from_pose(shard["poses"])
+    states = np.hstack([t, q])
+    ranked = run.rank(states)
+    # rank() re-orders; map its rows back to the stored order by the (unchanged) poses.
+    back = np.asarray(ranked["poses"], float)
+    idx = np.array([int(np.argmin(np.abs(back - s).sum(axis=1))) for s in states])
+    return {k: np.asarray(ranked[k])[idx] for k in CHECKS}
+
+
+def features(pool: Path, models: list[str], cache: Path) -> dict:
+    """Per-candidate table over all pool shards (cached; models missing from the cache are
+    added): ``group``, ``object``, ``order`` (rank in AS-ICP's plan), label, reason, matching
+    error, the checks and ``energy:<model>``."""
+    from steingrasp.hybrid import get_model
+
+    old = dict(np.load(cache, allow_pickle=False)) if cache.is_file() else {}
+    shards = sorted(pool.glob("*.npz"))
+    names = [p.stem for p in shards]
+    if old and list(old["group"][np.r_[True, old["group"][1:] != old["group"][:-1]]]) != names:
+        old = {}  # the pool grew: recompute
+    gripper = load_gripper(DEFAULT_GRIPPER)
+    table: dict[str, list] = {}
+    need = [m for m in models if f"energy:{m}" not in old]
+    if not old or need:
+        ebms = {m: get_model(m)[0] for m in (models if not old else need)}
+        for k, path in enumerate(shards):
+            s = load_shard(path)
+            m = len(s["labels"])
+            t, q = tq_from_pose(s["poses"])
+            tq = np.hstack([t, q])
+            rows = {f"energy:{name}": e.energy(s["cloud"], tq, s["widths"])
+                    for name, e in ebms.items()}  # fmt: skip
+            if not old:
+                rows.update(pool_checks(s, gripper))
+                rows.update({
+                    "group": np.full(m, path.stem), "object": np.full(m, path.stem.split("__")[0]),
+                    "order": np.arange(m), "label": s["labels"].astype(bool),
+                    "reason": s["reasons"], "matching_error": s["matching_errors"],
+                    "width": s["widths"],
+                })  # fmt: skip
+            for key, v in rows.items():
+                table.setdefault(key, []).append(np.asarray(v))
+            print(f"\r{k + 1}/{len(shards)} pools", end="", file=sys.stderr)
+        print(file=sys.stderr)
+    out = {**old, **{k: np.concatenate(v) for k, v in table.items()}}
+    np.savez_compressed(cache, **out)
+    return out
+
+
+def norm01(x: np.ndarray) -> np.ndarray:
+    span = x.max() - x.min()
+    return (x - x.min()) / span if span > 0 else np.zeros_like(x)
+
+
+def top1(f: dict, key_fn) -> dict[str, bool]:
+    """``{group: label of the first grasp}`` under ``key_fn(rows) -> sort keys`` (lexsort, the
+    last key primary)."""
+    out = {}
+    groups = f["group"]
+    starts = np.r_[0, np.flatnonzero(groups[1:] != groups[:-1]) + 1, len(groups)]
+    for a, b in zip(starts[:-1], starts[1:], strict=True):
+        rows = {k: v[a:b] for k, v in f.items()}
+        order = np.lexsort(key_fn(rows))
+        out[str(groups[a])] = bool(rows["label"][order[0]])
+    return out
+
+
+def bootstrap(per_group: dict[str, bool], draws: int = 2000, seed: int = 0) -> tuple:
+    """Mean and 95 % interval, objects resampled."""
+    objs = sorted({g.split("__")[0] for g in per_group})
+    of = {g: g.split("__")[0] for g in per_group}
+    sums = np.array(
+        [[sum(v for g, v in per_group.items() if of[g] == o), sum(of[g] == o for g in of)]
+         for o in objs], float,
+    )  # fmt: skip
+    idx = np.random.default_rng(seed).integers(0, len(objs), (draws, len(objs)))
+    means = sums[idx, 0].sum(1) / sums[idx, 1].sum(1)
+    return float(sums[:, 0].sum() / sums[:, 1].sum()), *np.percentile(means, [2.5, 97.5]).tolist()
+
+
+def gate(r: dict, obj_tol: float, occ_tol: float, table: float = 0.003) -> np.ndarray:
+    return ((r["table_clearance"] > table) & (r["object_clearance"] > -obj_tol)
+            & ~(r["occluded_depth"] > occ_tol))  # fmt: skip
+
+
+def orders(models: list[str]) -> dict:
+    """Named orders: sort-key functions over one group's rows."""
+    out = {
+        "as-icp (plan order)": lambda r: (r["order"],),
+        "strict free, then matching error": lambda r: (r["matching_error"], ~r["collision_free"]),
+    }
+    for m in models:
+        e = f"energy:{m}"
+        out[f"{m}: energy only"] = lambda r, e=e: (r[e],)
+        out[f"{m}: strict free, then energy"] = lambda r, e=e: (r[e], ~r["collision_free"])
+        out[f"{m}: strict free, then norm E + norm err"] = lambda r, e=e: (
+            norm01(r[e]) + norm01(r["matching_error"]),
+            ~r["collision_free"],
+        )
+        for obj_tol, occ_tol in ((0.0, 0.0), (0.002, 0.0), (0.002, 0.01), (0.005, 0.03)):
+            out[f"{m}: gate {obj_tol * 1e3:.0f} mm / {occ_tol * 1e3:.0f} mm, then energy"] = (
+                lambda r, e=e, a=obj_tol, b=occ_tol: (r[e], ~gate(r, a, b))
+            )
+    if len(models) > 1:
+
+        def mean_norm(r):
+            return sum(norm01(r[f"energy:{m}"]) for m in models)
+
+        out["mean of all models: strict free, then"] = lambda r: (
+            mean_norm(r),
+            ~r["collision_free"],
+        )
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--pool", type=Path, required=True, help="folder of labelled pool shards")
+    ap.add_argument("--models", default="", help="comma-separated models (names or paths)")
+    ap.add_argument(
+        "--out", type=Path, required=True, help="folder for features.npz and the report"
+    )
+    args = ap.parse_args(argv)
+    models = [m for m in args.models.split(",") if m]
+    args.out.mkdir(parents=True, exist_ok=True)
+    f = features(args.pool, models, args.out / "features.npz")
+    labels_by_group = {}
+    for g, y in zip(f["group"], f["label"], strict=True):
+        labels_by_group[str(g)] = labels_by_group.get(str(g), False) or bool(y)
+    rows = [("pool holds a holding grasp (ceiling)", bootstrap(labels_by_group))]
+    for name, fn in orders(models).items():
+        rows.append((name, bootstrap(top1(f, fn))))
+    from steingrasp.ebm.train import auroc
+
+    for m in models:
+        e = -f[f"energy:{m}"]
+        within = [auroc(e[f["group"] == g], f["label"][f["group"] == g]) for g in labels_by_group]
+        print(f"{m}: AUROC {auroc(e, f['label']):.3f}, within-group "
+              f"{np.nanmean(within):.3f} (mean over groups)")  # fmt: skip
+    groups = len(labels_by_group)
+    objs = len({g.split("__")[0] for g in labels_by_group})
+    lines = [f"# Top-1 success of final orders of AS-ICP's pool ({args.pool}, {groups} groups, "
+             f"{objs} objects, planner seed 0)", "",
+             "| order | top-1 | 95 % CI (objects) |", "|---|---:|---|"]  # fmt: skip
+    lines += [f"| {n} | {m:.3f} | {lo:.3f}–{hi:.3f} |" for n, (m, lo, hi) in rows]
+    (args.out / "README.md").write_text("\n".join(lines) + "\n")
+    (args.out / "top1.json").write_text(json.dumps({n: list(v) for n, v in rows}, indent=1))
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
