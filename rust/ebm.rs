@@ -18,6 +18,7 @@
 
 use crate::error::{CoreError, Result};
 use crate::pose::{contract, normalize, qdot, rotate, rotate_jacobian, State, Vec3};
+use nalgebra::DMatrix;
 use rayon::prelude::*;
 use safetensors::{Dtype, SafeTensors};
 use std::path::Path;
@@ -35,6 +36,9 @@ pub struct Dense {
     /// Row-major `inp × out` (the forward pass walks rows of `Wᵀ`, a loop that vectorises).
     wt: Vec<f64>,
     b: Vec<f64>,
+    /// `W` (`out × inp`) and `Wᵀ` as matrices, for the batched passes (BLAS-style kernels).
+    wm: DMatrix<f64>,
+    wtm: DMatrix<f64>,
 }
 
 impl Dense {
@@ -45,7 +49,31 @@ impl Dense {
                 wt[i * out + o] = w[o * inp + i];
             }
         }
-        Dense { inp, out, w, wt, b }
+        let wm = DMatrix::from_row_slice(out, inp, &w);
+        let wtm = wm.transpose();
+        Dense {
+            inp,
+            out,
+            w,
+            wt,
+            b,
+            wm,
+            wtm,
+        }
+    }
+
+    /// Rows `x` (`r × inp`) through the layer: `x Wᵀ + b`, `r × out`.
+    fn forward_rows(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut y = x * &self.wtm;
+        for (j, mut col) in y.column_iter_mut().enumerate() {
+            col.add_scalar_mut(self.b[j]);
+        }
+        y
+    }
+
+    /// Row gradients back through the layer: `dy W`, `r × inp`.
+    fn backward_rows(&self, dy: &DMatrix<f64>) -> DMatrix<f64> {
+        dy * &self.wm
     }
 
     /// `y = W x + b`.
@@ -63,6 +91,7 @@ impl Dense {
     }
 
     /// `dx = Wᵀ dy`.
+    #[cfg_attr(not(test), allow(dead_code))]
     fn backward(&self, dy: &[f64], dx: &mut [f64]) {
         dx.fill(0.0);
         for (o, &d) in dy.iter().enumerate() {
@@ -158,6 +187,7 @@ impl PointEncoder {
     }
 
     /// Gradients of the input points `(n,)` from the gradient of the output feature.
+    #[cfg_attr(not(test), allow(dead_code))]
     fn backward(&self, tape: &EncoderTape, dfeat: &[f64], n: usize) -> Vec<Vec3> {
         // ReLU, then layer norm: dz = (du − mean(du) − u·mean(du·u)) / σ.
         let du: Vec<f64> = dfeat
@@ -203,6 +233,22 @@ impl PointEncoder {
         out
     }
 }
+
+/// `dE/d(t, q)` from `dE/dt` and `dE/dq̂` at the normalised `q̂ = q/‖q‖`: the quaternion part
+/// goes through the normalisation, `(I − q̂q̂ᵀ)/‖q‖`.
+fn pose_gradient(dt: Vec3, dq: [f64; 4], qh: &[f64; 4], norm: f64) -> State {
+    let along = qdot(qh, &dq);
+    let scale = if norm > 1e-12 { 1.0 / norm } else { 0.0 };
+    let mut out = [dt.x, dt.y, dt.z, 0.0, 0.0, 0.0, 0.0];
+    for i in 0..4 {
+        out[3 + i] = (dq[i] - along * qh[i]) * scale;
+    }
+    out
+}
+
+/// Poses per batch of [`Ebm::energy`]: large enough for the matrix kernels, small enough to
+/// spread over threads.
+const BATCH: usize = 16;
 
 /// The energy model with the gripper's point sets.
 #[derive(Clone, Debug)]
@@ -453,6 +499,8 @@ impl Ebm {
     }
 
     /// Energy of one pose at preshape `k`, and its gradient `dE/d(t, q)` when `grad`.
+    /// The per-pose reference of [`Ebm::energy_batch`] (tests hold the two together).
+    #[cfg_attr(not(test), allow(dead_code))]
     fn energy_one(&self, obj: &ObjectFeatures, s: &State, k: usize, grad: bool) -> (f64, State) {
         let q = [s[3], s[4], s[5], s[6]];
         let norm = qdot(&q, &q).sqrt();
@@ -503,14 +551,150 @@ impl Ebm {
                 dq[i] += c[i];
             }
         }
-        // Through q̂ = q/‖q‖: (I − q̂q̂ᵀ)/‖q‖.
-        let along = qdot(&qh, &dq);
-        let scale = if norm > 1e-12 { 1.0 / norm } else { 0.0 };
-        let mut out = [dt.x, dt.y, dt.z, 0.0, 0.0, 0.0, 0.0];
-        for i in 0..4 {
-            out[3 + i] = (dq[i] - along * qh[i]) * scale;
+        (e[0], pose_gradient(dt, dq, &qh, norm))
+    }
+
+    /// Energies (and gradients) of a batch of poses in one pass: every layer is one matrix
+    /// product over all posed gripper points of the batch. Same values as [`Ebm::energy_one`].
+    fn energy_batch(
+        &self,
+        obj: &ObjectFeatures,
+        states: &[State],
+        pre: &[usize],
+        grad: bool,
+    ) -> Vec<(f64, State)> {
+        let m = states.len();
+        let g = self.gripper_points[0].len();
+        let rows = m * g;
+        let mut h = DMatrix::<f64>::zeros(rows, 3);
+        let mut quats = Vec::with_capacity(m);
+        for (p, s) in states.iter().enumerate() {
+            let q = [s[3], s[4], s[5], s[6]];
+            let qh = normalize(&q);
+            let t = Vec3::new(s[0], s[1], s[2]) - obj.centroid;
+            for (i, lp) in self.gripper_points[pre[p]].iter().enumerate() {
+                let w = rotate(&qh, lp) + t;
+                for k in 0..3 {
+                    h[(p * g + i, k)] = w[k];
+                }
+            }
+            quats.push((qh, qdot(&q, &q).sqrt()));
         }
-        (e[0], out)
+        let enc = &self.gripper;
+        let mut acts: Vec<DMatrix<f64>> = Vec::with_capacity(enc.layers.len());
+        for layer in &enc.layers {
+            let mut y = layer.forward_rows(&h);
+            y.apply(|v| *v = v.max(0.0));
+            acts.push(y.clone());
+            h = y;
+        }
+        let last = h.ncols();
+        let mut pooled = DMatrix::<f64>::zeros(m, last);
+        let mut argmax = vec![0usize; m * last];
+        for j in 0..last {
+            let col = h.column(j);
+            for p in 0..m {
+                let (mut best, mut at) = (f64::NEG_INFINITY, 0);
+                for i in 0..g {
+                    if col[p * g + i] > best {
+                        best = col[p * g + i];
+                        at = i;
+                    }
+                }
+                pooled[(p, j)] = best;
+                argmax[p * last + j] = at;
+            }
+        }
+        let z = enc.head.forward_rows(&pooled);
+        let (f, fo) = (z.ncols(), obj.feature.len());
+        let mut u = DMatrix::<f64>::zeros(m, f);
+        let mut pre_ln = DMatrix::<f64>::zeros(m, f);
+        let mut inv_std = vec![0.0; m];
+        let mut x = DMatrix::<f64>::zeros(m, fo + f);
+        for p in 0..m {
+            let row = z.row(p);
+            let mean = row.sum() / f as f64;
+            let var = row.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / f as f64;
+            inv_std[p] = 1.0 / (var + NORM_EPS).sqrt();
+            for c in 0..fo {
+                x[(p, c)] = obj.feature[c];
+            }
+            for c in 0..f {
+                u[(p, c)] = (z[(p, c)] - mean) * inv_std[p];
+                pre_ln[(p, c)] = u[(p, c)] * enc.ln_w[c] + enc.ln_b[c];
+                x[(p, fo + c)] = pre_ln[(p, c)].max(0.0);
+            }
+        }
+        let mut mlp_acts = Vec::with_capacity(self.mlp.len());
+        for layer in &self.mlp {
+            let mut y = layer.forward_rows(&x);
+            y.apply(|v| *v = v.max(0.0));
+            mlp_acts.push(y.clone());
+            x = y;
+        }
+        let e = self.out.forward_rows(&x);
+        if !grad {
+            return e.iter().map(|v| (*v, [0.0; 7])).collect();
+        }
+        let mut d = DMatrix::from_fn(m, self.out.inp, |_, j| self.out.w[j]);
+        for (layer, act) in self.mlp.iter().zip(&mlp_acts).rev() {
+            d.zip_apply(act, |dv, a| {
+                if a <= 0.0 {
+                    *dv = 0.0
+                }
+            });
+            d = layer.backward_rows(&d);
+        }
+        // Layer norm backward, row by row: dz = (du − mean(du) − u·mean(du·u)) / σ.
+        let mut dz = DMatrix::<f64>::zeros(m, f);
+        for p in 0..m {
+            let du: Vec<f64> = (0..f)
+                .map(|c| {
+                    if pre_ln[(p, c)] > 0.0 {
+                        d[(p, fo + c)] * enc.ln_w[c]
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let mean_du = du.iter().sum::<f64>() / f as f64;
+            let mean_duu = (0..f).map(|c| du[c] * u[(p, c)]).sum::<f64>() / f as f64;
+            for c in 0..f {
+                dz[(p, c)] = (du[c] - mean_du - u[(p, c)] * mean_duu) * inv_std[p];
+            }
+        }
+        let dpooled = enc.head.backward_rows(&dz);
+        let mut dh = DMatrix::<f64>::zeros(rows, last);
+        for p in 0..m {
+            for j in 0..last {
+                dh[(p * g + argmax[p * last + j], j)] += dpooled[(p, j)];
+            }
+        }
+        for (layer, act) in enc.layers.iter().zip(&acts).rev() {
+            dh.zip_apply(act, |dv, a| {
+                if a <= 0.0 {
+                    *dv = 0.0
+                }
+            });
+            dh = layer.backward_rows(&dh);
+        }
+        (0..m)
+            .map(|p| {
+                let (qh, norm) = quats[p];
+                let mut dt = Vec3::zeros();
+                let mut dq = [0.0; 4];
+                for (i, lp) in self.gripper_points[pre[p]].iter().enumerate() {
+                    let r = p * g + i;
+                    let dv = Vec3::new(dh[(r, 0)], dh[(r, 1)], dh[(r, 2)]);
+                    dt += dv;
+                    let c = contract(&dv, &rotate_jacobian(&qh, lp));
+                    for k in 0..4 {
+                        dq[k] += c[k];
+                    }
+                }
+                (e[(p, 0)], pose_gradient(dt, dq, &qh, norm))
+            })
+            .collect()
     }
 
     /// Energies `(m,)` of poses `(m,)` at preshapes `(m,)` (indices), in parallel over poses,
@@ -546,9 +730,9 @@ impl Ebm {
             return Err(CoreError::invalid("poses must be finite"));
         }
         let out: Vec<(f64, State)> = states
-            .par_iter()
-            .zip(preshapes.par_iter())
-            .map(|(s, &k)| self.energy_one(obj, s, k, grad))
+            .par_chunks(BATCH)
+            .zip(preshapes.par_chunks(BATCH))
+            .flat_map_iter(|(s, k)| self.energy_batch(obj, s, k, grad))
             .collect();
         Ok(out.into_iter().unzip())
     }
@@ -658,6 +842,38 @@ mod tests {
         }
         let e2 = ebm.energy(&obj, &[state], &[1], false).unwrap().0[0];
         assert!((e1 - e2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn batched_pass_equals_the_per_pose_pass() {
+        let ebm = random_model(7);
+        let cloud: Vec<Vec3> = (0..25)
+            .map(|i| Vec3::new(i as f64, -1.0, 0.5) * 0.002)
+            .collect();
+        let obj = ebm
+            .object_features(&cloud, Vec3::new(0.01, 0.0, 0.0))
+            .unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let states: Vec<State> = (0..37)
+            .map(|_| {
+                std::array::from_fn(|i| {
+                    if i < 3 {
+                        rng.random_range(-0.05..0.05)
+                    } else {
+                        rng.random_range(-1.0..1.0)
+                    }
+                })
+            })
+            .collect();
+        let pre: Vec<usize> = (0..37).map(|i| i % 2).collect();
+        let (e, g) = ebm.energy(&obj, &states, &pre, true).unwrap();
+        for i in 0..states.len() {
+            let (e1, g1) = ebm.energy_one(&obj, &states[i], pre[i], true);
+            assert!((e[i] - e1).abs() < 1e-10 * (1.0 + e1.abs()));
+            for k in 0..7 {
+                assert!((g[i][k] - g1[k]).abs() < 1e-10 * (1.0 + g1[k].abs()));
+            }
+        }
     }
 
     #[test]

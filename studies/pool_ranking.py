@@ -55,7 +55,7 @@ def features(pool: Path, models: list[str], cache: Path) -> dict:
     """Per-candidate table over all pool shards (cached; models missing from the cache are
     added): ``group``, ``object``, ``order`` (rank in AS-ICP's plan), label, reason, matching
     error, the checks and ``energy:<model>``."""
-    from steingrasp.hybrid import get_model
+    from steingrasp.hybrid import get_core_model
 
     old = dict(np.load(cache, allow_pickle=False)) if cache.is_file() else {}
     shards = sorted(pool.glob("*.npz"))
@@ -66,7 +66,7 @@ def features(pool: Path, models: list[str], cache: Path) -> dict:
     table: dict[str, list] = {}
     need = [m for m in models if f"energy:{m}" not in old]
     if not old or need:
-        ebms = {m: get_model(m)[0] for m in (models if not old else need)}
+        ebms = {m: get_core_model(m)[0] for m in (models if not old else need)}
         for k, path in enumerate(shards):
             s = load_shard(path)
             m = len(s["labels"])
@@ -127,68 +127,135 @@ def gate(r: dict, obj_tol: float, occ_tol: float, table: float = 0.003) -> np.nd
             & ~(r["occluded_depth"] > occ_tol))  # fmt: skip
 
 
-def orders(models: list[str]) -> dict:
-    """Named orders: sort-key functions over one group's rows."""
+def orders(models: list[str], ensembles: list[list[str]]) -> dict:
+    """Named orders: sort-key functions over one group's rows (lexsort keys, last primary)."""
     out = {
         "as-icp (plan order)": lambda r: (r["order"],),
         "strict free, then matching error": lambda r: (r["matching_error"], ~r["collision_free"]),
     }
     for m in models:
         e = f"energy:{m}"
-        out[f"{m}: energy only"] = lambda r, e=e: (r[e],)
-        out[f"{m}: strict free, then energy"] = lambda r, e=e: (r[e], ~r["collision_free"])
-        out[f"{m}: strict free, then norm E + norm err"] = lambda r, e=e: (
+        out[f"{short(m)}: energy only"] = lambda r, e=e: (r[e],)
+        out[f"{short(m)}: strict free, then energy"] = lambda r, e=e: (r[e], ~r["collision_free"])
+        out[f"{short(m)}: strict free, then norm E + norm err (hybrid-metrics)"] = lambda r, e=e: (
             norm01(r[e]) + norm01(r["matching_error"]),
             ~r["collision_free"],
         )
-        for obj_tol, occ_tol in ((0.0, 0.0), (0.002, 0.0), (0.002, 0.01), (0.005, 0.03)):
-            out[f"{m}: gate {obj_tol * 1e3:.0f} mm / {occ_tol * 1e3:.0f} mm, then energy"] = (
-                lambda r, e=e, a=obj_tol, b=occ_tol: (r[e], ~gate(r, a, b))
-            )
-    if len(models) > 1:
+    for obj_tol, occ_tol in ((0.002, 0.01), (0.005, 0.03)):
+        e = f"energy:{models[0]}"
+        out[
+            f"{short(models[0])}: gate {obj_tol * 1e3:.0f} mm / {occ_tol * 1e3:.0f} mm, then energy"
+        ] = lambda r, e=e, a=obj_tol, b=occ_tol: (r[e], ~gate(r, a, b))
+    for ens in ensembles:
 
-        def mean_norm(r):
-            return sum(norm01(r[f"energy:{m}"]) for m in models)
+        def mean_norm(r, ens=ens):
+            return sum(norm01(r[f"energy:{m}"]) for m in ens)
 
-        out["mean of all models: strict free, then"] = lambda r: (
-            mean_norm(r),
+        name = " + ".join(short(m) for m in ens)
+        out[f"mean of {name}: strict free, then"] = lambda r, f=mean_norm: (
+            f(r),
             ~r["collision_free"],
         )
     return out
+
+
+def short(model: str) -> str:
+    return Path(model).stem
+
+
+def naive_outcomes(run: Path, groups) -> dict[str, bool]:
+    """``{group: success}`` of the naive grasp from an experiment run's shards."""
+    out = {}
+    for g in groups:
+        p = run / "shards" / f"naive__{g}.json"
+        if p.is_file():
+            out[g] = bool(json.loads(p.read_text())["records"][0]["success"])
+    return out
+
+
+def paired(a: dict, b: dict, draws: int = 2000, seed: int = 0) -> tuple:
+    """Mean of a − b over their common groups and a 95 % interval, objects resampled."""
+    common = sorted(set(a) & set(b))
+    objs = sorted({g.split("__")[0] for g in common})
+    per = {o: [float(a[g]) - float(b[g]) for g in common if g.split("__")[0] == o] for o in objs}
+    sums = np.array([[sum(v), len(v)] for v in per.values()])
+    idx = np.random.default_rng(seed).integers(0, len(objs), (draws, len(objs)))
+    means = sums[idx, 0].sum(1) / sums[idx, 1].sum(1)
+    return float(sums[:, 0].sum() / sums[:, 1].sum()), *np.percentile(means, [2.5, 97.5]).tolist()
+
+
+def model_rows(f: dict, models: list[str], groups) -> list[str]:
+    """The models table: held-out AUROC from training, AUROC on the pool, within-group AUROC
+    (all candidates, and the strict check's collision-free ones)."""
+    from steingrasp.ebm.files import read_config
+    from steingrasp.ebm.train import auroc
+
+    free, lab, g = f["collision_free"], f["label"], f["group"]
+    lines = [
+        "| model | variant | trained on | held-out AUROC (training) | pool AUROC | "
+        "within-group | within-group, collision-free |",
+        "|---|---|---|---:|---:|---:|---:|",
+    ]
+    for m in models:
+        cfg = read_config(m)[1]
+        e = -f[f"energy:{m}"]
+        within = np.nanmean([auroc(e[g == x], lab[g == x]) for x in groups])
+        within_free = np.nanmean([auroc(e[(g == x) & free], lab[(g == x) & free]) for x in groups])
+        data = cfg.get("data", [])
+        data = ", ".join(Path(d).name for d in ([data] if isinstance(data, str) else data))
+        lines.append(
+            f"| {short(m)} | {cfg.get('variant', '?')} | {data} | "
+            f"{cfg.get('final', {}).get('val_auroc', float('nan')):.3f} | {auroc(e, lab):.3f} | "
+            f"{within:.3f} | {within_free:.3f} |"
+        )
+    return lines
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pool", type=Path, required=True, help="folder of labelled pool shards")
     ap.add_argument("--models", default="", help="comma-separated models (names or paths)")
-    ap.add_argument(
-        "--out", type=Path, required=True, help="folder for features.npz and the report"
-    )
+    ap.add_argument("--ensembles", default="", help="ensembles of model indices, e.g. 0+2,0+1+2")
+    ap.add_argument("--naive", type=Path, default=None, help="experiment run with naive shards")
+    ap.add_argument("--out", type=Path, required=True, help="folder for features and report")
     args = ap.parse_args(argv)
     models = [m for m in args.models.split(",") if m]
+    ensembles = [[models[int(i)] for i in e.split("+")] for e in args.ensembles.split(",") if e]
     args.out.mkdir(parents=True, exist_ok=True)
     f = features(args.pool, models, args.out / "features.npz")
-    labels_by_group = {}
+    labels_by_group: dict[str, bool] = {}
     for g, y in zip(f["group"], f["label"], strict=True):
         labels_by_group[str(g)] = labels_by_group.get(str(g), False) or bool(y)
-    rows = [("pool holds a holding grasp (ceiling)", bootstrap(labels_by_group))]
-    for name, fn in orders(models).items():
-        rows.append((name, bootstrap(top1(f, fn))))
-    from steingrasp.ebm.train import auroc
-
-    for m in models:
-        e = -f[f"energy:{m}"]
-        within = [auroc(e[f["group"] == g], f["label"][f["group"] == g]) for g in labels_by_group]
-        print(f"{m}: AUROC {auroc(e, f['label']):.3f}, within-group "
-              f"{np.nanmean(within):.3f} (mean over groups)")  # fmt: skip
+    per_order = {"pool holds a holding grasp (ceiling)": labels_by_group}
+    per_order.update({name: top1(f, fn) for name, fn in orders(models, ensembles).items()})
+    if args.naive:
+        naive = naive_outcomes(args.naive, labels_by_group)
+        if len(naive) == len(labels_by_group):
+            per_order["naive top-down grasp (experiment)"] = naive
     groups = len(labels_by_group)
     objs = len({g.split("__")[0] for g in labels_by_group})
-    lines = [f"# Top-1 success of final orders of AS-ICP's pool ({args.pool}, {groups} groups, "
-             f"{objs} objects, planner seed 0)", "",
-             "| order | top-1 | 95 % CI (objects) |", "|---|---:|---|"]  # fmt: skip
-    lines += [f"| {n} | {m:.3f} | {lo:.3f}–{hi:.3f} |" for n, (m, lo, hi) in rows]
+    lines = ["# Final orders of AS-ICP's pool, measured on labelled pools", "",
+             f"`{args.pool}`: {groups} groups of {objs} objects, every one of the 224 AS-ICP "
+             "candidates (planner seed 0) lift-and-shaken. Made by `python "
+             "studies/pool_ranking.py " + " ".join(argv or sys.argv[1:]) + "`.", "",
+             "## Models", ""] + model_rows(f, models, list(labels_by_group))  # fmt: skip
+    lines += ["", "## Top-1 success of each order", "",
+              "| order | top-1 | 95 % CI (objects) | − as-icp | − naive |",
+              "|---|---:|---|---|---|"]  # fmt: skip
+    ref = per_order["as-icp (plan order)"]
+    naive = per_order.get("naive top-down grasp (experiment)")
+    table = {}
+    for name, res in per_order.items():
+        m, lo, hi = bootstrap(res)
+        d = paired(res, ref)
+        dn = paired(res, naive) if naive else None
+        table[name] = {"top1": [m, lo, hi], "minus_as_icp": list(d),
+                       "minus_naive": list(dn) if dn else None}  # fmt: skip
+        fmt_d = f"{d[0]:+.3f} ({d[1]:+.3f}..{d[2]:+.3f})"
+        fmt_n = f"{dn[0]:+.3f} ({dn[1]:+.3f}..{dn[2]:+.3f})" if dn else "–"
+        lines.append(f"| {name} | {m:.3f} | {lo:.3f}–{hi:.3f} | {fmt_d} | {fmt_n} |")
     (args.out / "README.md").write_text("\n".join(lines) + "\n")
-    (args.out / "top1.json").write_text(json.dumps({n: list(v) for n, v in rows}, indent=1))
+    (args.out / "top1.json").write_text(json.dumps(table, indent=1))
     print("\n".join(lines))
     return 0
 

@@ -59,11 +59,15 @@ def test_written_grasps_are_the_best(planned):
     out, tmp = planned
     assert out.returncode == 0, out.stderr
     d = json.loads((tmp / "g.json").read_text())
-    assert d["method"] == "hybrid+rerank3"  # the default
-    # The grasps that pass the default's gate come first (score > 0), best first; the strict
+    assert d["method"] == "as-icp+ebm"  # the default
+    # The grasps that pass the strict check come first (score > 0), best first; the strict
     # collision flag is reported per grasp.
     scores = [g["score"] for g in d["grasps"]]
-    assert scores[0] > 0 and scores == sorted(scores, reverse=True)
+    assert scores == sorted(scores, reverse=True)
+    free = [g["collision_free"] for g in d["grasps"]]
+    assert free == sorted(free, reverse=True) and all(
+        (s > 0) == f for s, f in zip(scores, free, strict=True)
+    )
     assert all(isinstance(g["collision_free"], bool) for g in d["grasps"])
 
 
@@ -75,6 +79,20 @@ def test_plan_prints_a_summary(tmp_path):
     assert out.returncode in (0, 3), out.stderr
     assert "planned 28 grasps" in out.stdout
     assert len(json.loads((tmp_path / "g.json").read_text())["grasps"]) == 28
+
+
+def test_strict_keeps_only_collision_free_grasps(tmp_path):
+    args = ("plan", CLOUD, "--method", "as-icp", "--particles", 4, "--iterations", 10, "--top", 0)
+    out = cli(*args, "-o", tmp_path / "all.json", "-q")
+    every = json.loads((tmp_path / "all.json").read_text())["grasps"]
+    strict = cli(*args, "-o", tmp_path / "strict.json", "-q", "--strict")
+    n_free = sum(g["collision_free"] for g in every)
+    if n_free == 0:  # nothing passes: exit 3, nothing written
+        assert strict.returncode == 3 and not (tmp_path / "strict.json").exists()
+        return
+    assert out.returncode == strict.returncode == 0, strict.stderr
+    kept = json.loads((tmp_path / "strict.json").read_text())["grasps"]
+    assert len(kept) == n_free < len(every) and all(g["collision_free"] for g in kept)
 
 
 def test_missing_file(tmp_path):

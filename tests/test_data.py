@@ -132,6 +132,20 @@ def test_pairs_of_every_variant(tmp_path, variant):
         build_pairs(shards, widths, "fancy")
 
 
+def test_hard_negatives_are_the_collision_free_failures(tmp_path):
+    rng = np.random.default_rng(0)
+    shard = synthetic_shard(tmp_path, 0, rng)
+    shard["poses"][20:, 1, 3] += 0.001 * np.arange(20)  # every failure at its own place
+    shard["collision_free"] = np.arange(40) % 4 != 1  # failures 21, 25, ... are flagged
+    widths = np.linspace(0.01, 0.08, 7)
+    p = build_pairs([shard], widths, "hard", seed=0)
+    t = tq_from_pose(shard["poses"])[0]
+    used = {int(np.argmin(np.abs(t - n[:3]).sum(axis=1))) for n in p["neg"]}
+    assert used and all(u >= 20 and shard["collision_free"][u] for u in used)
+    shard["collision_free"][:] = False  # none passed: any failure serves
+    assert len(build_pairs([shard], widths, "hard", seed=0)["neg"]) == 20
+
+
 def test_localized_negatives_stay_near_their_positive():
     rng = np.random.default_rng(0)
     t, q = tq_from_pose(np.tile(np.eye(4), (200, 1, 1)))

@@ -24,6 +24,7 @@ LEARNED = (
     "hybrid+cost+fallback",
     "hybrid+rerank",
     "hybrid+rerank3",
+    "as-icp+ebm",
 )
 needs_model = pytest.mark.skipif(
     not model_paths("ycb_group")[0].is_file(), reason="no bundled model"
@@ -95,7 +96,7 @@ def test_learned_methods_flag_collisions_truthfully(method):
     # The plain hybrids may end with no free particle (the energy pulls into the object); the
     # methods with AS-ICP's grasps in their pool have free grasps on this view.
     pooled = ("hybrid-metrics", "hybrid+fallback", "hybrid+cost+fallback", "hybrid+rerank",
-              "hybrid+rerank3")  # fmt: skip
+              "hybrid+rerank3", "as-icp+ebm")  # fmt: skip
     if method in pooled:
         assert len(free) >= 1
     cloud = steingrasp.planning.prepare_cloud(view.points)
@@ -109,6 +110,31 @@ def test_learned_methods_flag_collisions_truthfully(method):
     assert np.all(np.diff(g.scores[first]) <= 1e-12)
     for key in ("ebm_load_s", "energy_s", "svgd_s", "total_s"):
         assert key in g.timing_s
+
+
+@needs_model
+def test_pool_rank_reorders_as_icp_by_the_ensemble():
+    view = soup_view()
+    kw = dict(table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], iterations=20,
+              particles=4, seed=3)  # fmt: skip
+    base = steingrasp.plan(view.points, method="as-icp", **kw)
+    ens = steingrasp.plan(view.points, method="as-icp+ebm", **kw)
+    key = lambda g: sorted(map(tuple, np.round(g.poses.reshape(len(g), -1), 12)))  # noqa: E731
+    assert key(base) == key(ens)  # the same grasps, another order
+    from steingrasp.hybrid import POOL_MODELS, _norm01, get_core_model
+
+    cloud = steingrasp.planning.prepare_cloud(view.points)
+    t, q = steingrasp.grasps.tq_from_pose(ens.poses)
+    tq = np.hstack([t, q])
+    mean = sum(w * _norm01(get_core_model(m)[0].energy(cloud, tq, ens.widths))
+               for m, w in POOL_MODELS) / sum(w for _, w in POOL_MODELS)  # fmt: skip
+    free = ens.collision_free
+    assert not np.any(np.diff(free.astype(int)) > 0)
+    assert np.all(np.diff(mean[free]) >= -1e-9) and np.all(np.diff(mean[~free]) >= -1e-9)
+    one = steingrasp.plan(view.points, method="as-icp+ebm", model="ycb_group", **kw)
+    e = get_core_model("ycb_group")[0].energy(cloud, np.hstack(
+        steingrasp.grasps.tq_from_pose(one.poses)), one.widths)  # fmt: skip
+    assert np.all(np.diff(e[one.collision_free]) >= -1e-9)
 
 
 @needs_model

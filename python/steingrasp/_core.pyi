@@ -77,6 +77,26 @@ class SteinIcp:
         ``object_clearance``, ``table_clearance``, ``occluded_depth``, ``points_in_grasp``,
         ``pad_contacts (m, 2)``, ``group``, ``collision_free``, ``holds``."""
 
+class Ebm:
+    """The grasp energy model of a ``.safetensors`` file (batch norm folded in at load)."""
+
+    def __init__(self, path: str | PathLike[str]) -> None: ...
+    @property
+    def widths(self) -> _F64: ...
+    def gripper_points(self, k: int) -> _F64: ...
+    def object_features(
+        self, subset: _F64, centroid: tuple[float, float, float] | list[float]
+    ) -> _F64: ...
+    def energy(
+        self,
+        feature: _F64,
+        centroid: tuple[float, float, float] | list[float],
+        poses: _F64,
+        preshapes: list[int],
+        grad: bool = False,
+        threads: int | None = None,
+    ) -> _F64 | tuple[_F64, _F64]: ...
+
 def plan_as_icp(
     cloud: _F64,
     gripper: Gripper,

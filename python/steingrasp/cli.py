@@ -12,6 +12,8 @@ from pathlib import Path
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .grippers import load_description
     from .io import load_cloud
     from .planning import DEFAULT_METHOD, METHODS, plan
@@ -49,9 +51,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         **({"model": args.model} if args.method != "as-icp" and args.model else {}),
     )
     grasps.meta["cloud_file"] = str(args.cloud)
+    free = int(grasps.collision_free.sum())
+    if args.strict:
+        if free == 0:
+            print("steingrasp: no grasp passed the strict collision check; nothing written "
+                  "(drop --strict to get the best flagged grasps)", file=sys.stderr)  # fmt: skip
+            return 3
+        grasps = grasps[np.flatnonzero(grasps.collision_free)]
     kept = grasps.top(args.top) if args.top else grasps
     kept.save(args.output)
-    free = int(grasps.collision_free.sum())
     if not args.quiet:
         print(
             f"planned {len(grasps)} grasps ({free} collision-free) on "
@@ -407,6 +415,8 @@ def _cmd_experiment_report(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``steingrasp``."""
+    from .data.pairs import VARIANTS
+
     p = argparse.ArgumentParser(
         prog="steingrasp",
         description="Grasp planning from a single partial point cloud (Stein ICP).",
@@ -421,9 +431,10 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "--method",
         default=None,
-        help="hybrid+rerank3 (default), hybrid+rerank, hybrid+fallback, hybrid+cost+fallback, "
-        "hybrid+cost, hybrid, hybrid-metrics, ebm, as-icp, proposals or as-icp+proposals (the "
-        "last three without a model)",
+        help="as-icp+ebm (default: AS-ICP's grasps ordered by two energy models), hybrid (the "
+        "paper's), hybrid+rerank3, hybrid+rerank, hybrid+fallback, hybrid+cost+fallback, "
+        "hybrid+cost, hybrid-metrics, ebm, as-icp, proposals or as-icp+proposals (the last three "
+        "without a model)",
     )
     pl.add_argument(
         "--model",
@@ -453,6 +464,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-occlusion",
         action="store_true",
         help="ignore the viewpoint: only the observed points are obstacles",
+    )
+    pl.add_argument(
+        "--strict",
+        action="store_true",
+        help="keep only grasps that pass the strict collision check (hull clear of the observed "
+        "points, the table and the unseen space); exit 3 and write nothing if none does",
     )
     pl.add_argument(
         "--max-points",
@@ -530,7 +547,10 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: train, the frozen split's training objects)",
     )  # fmt: skip
     tr.add_argument("--out", type=Path, default=Path("out/model.safetensors"))
-    tr.add_argument("--variant", choices=("raw", "balanced", "localized", "group"), default="group")
+    tr.add_argument(
+        "--variant", choices=VARIANTS, default="group",
+        help="training pairs (steingrasp.data.pairs; default: group)",
+    )  # fmt: skip
     tr.add_argument("--epochs", type=int, default=25)
     tr.add_argument("--batch", type=int, default=64)
     tr.add_argument("--lr", type=float, default=1e-3)

@@ -71,7 +71,10 @@ RERANK3_MODELS = (("ycb_round3", 1.0), (RERANK_MODEL, RERANK_MODEL_WEIGHT))
 #: then by the weighted mean of the min–max normalised energies of these ``(model, weight)``
 #: pairs (``params["rerank_models"]`` replaces them). The paper's weakly integrated baseline
 #: re-ranks the same pool by one model's energy plus the matching error (``hybrid-metrics``).
-POOL_MODELS = (("frozen_group", 1.0), ("ycb_round2", 1.0))
+#: Chosen on labelled pools of the validation objects (``reports/validation_v2``): the ``hard``
+#: variant trained on ``data/frozen_train`` (collision-free failures as negatives) and the YCB
+#: second-round model, the best of the single models and ensembles tried there.
+POOL_MODELS = (("frozen_hard", 1.0), ("ycb_round2", 1.0))
 #: Gate of the final order: table clearance above this (the core's default ``table_clearance``;
 #: a plan's own ``table_clearance`` replaces it),
 RERANK_TABLE_CLEARANCE = 0.003
@@ -96,6 +99,24 @@ def get_model(model=None) -> tuple[object, float]:
     from .ebm.checkpoint import DEFAULT_MODEL, model_paths
 
     ebm = _cached_model(str(model_paths(model or DEFAULT_MODEL)[0].resolve()))
+    return ebm, time.perf_counter() - t0
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_core_model(path: str):
+    from .ebm.inference import CoreEBM
+
+    return CoreEBM(path)
+
+
+def get_core_model(model=None) -> tuple[object, float]:
+    """As :func:`get_model`, the energy computed in the Rust core (no torch): what the methods
+    that only score grasps use (``as-icp+ebm``). Same energies as torch's up to float rounding
+    (``tests/test_ebm_core.py``)."""
+    t0 = time.perf_counter()
+    from .ebm.files import DEFAULT_MODEL, model_paths
+
+    ebm = _cached_core_model(str(model_paths(model or DEFAULT_MODEL)[0].resolve()))
     return ebm, time.perf_counter() - t0
 
 
@@ -349,7 +370,7 @@ def plan_pool_rank(
     models = _rerank_models(params.pop("rerank_models", models))
     for name in ("energy_weight", "energy_decay", "error_weight"):  # no SVGD energy here
         params.pop(name, None)
-    loaded = [(get_model(name), w) for name, w in models]
+    loaded = [(get_core_model(name), w) for name, w in models]
     result, timing = _plan_as_icp(
         cloud, gripper, table_z, centroid, params, threads, progress, viewpoint,
         occlusion_tolerance,
@@ -357,7 +378,7 @@ def plan_pool_rank(
     t0 = time.perf_counter()
     poses = np.asarray(result["poses"], float)
     widths = np.asarray(result["width"], float)
-    energies = [ebm.energy(cloud, poses, widths) for (ebm, _), _ in loaded]
+    energies = [ebm.energy(cloud, poses, widths, threads=threads) for (ebm, _), _ in loaded]
     weights = [w for _, w in loaded]
     combined = sum(w * _norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
     free = np.asarray(result["collision_free"], bool)
@@ -384,6 +405,7 @@ def register(methods: dict) -> None:
 
 __all__ = [
     "cost_gradients",
+    "get_core_model",
     "get_model",
     "plan_hybrid_fallback",
     "plan_hybrid_metrics",

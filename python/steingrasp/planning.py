@@ -139,11 +139,10 @@ def _plan_as_icp_proposals(
     return result, {"svgd_s": t1 - t0, "ranking_s": time.perf_counter() - t1}
 
 
-#: The method ``plan`` uses unless told otherwise: the experiment's best over all 440 groups
-#: (``reports/experiment``): the hybrid with AS-ICP's grasps as the fallback pool, the
-#: second-round model, and the final order of three models (rounds 1–3 of the data loop) behind
-#: a looser collision gate.
-DEFAULT_METHOD = "hybrid+rerank3"
+#: The method ``plan`` uses unless told otherwise, chosen on the frozen split's validation
+#: objects only (``reports/validation_v2``): AS-ICP's 224 grasps, collision-free by the strict
+#: check first, then ordered by two energy models (:data:`steingrasp.hybrid.POOL_MODELS`).
+DEFAULT_METHOD = "as-icp+ebm"
 #: Method name -> planner: ``as-icp`` here, the learned ones from :mod:`steingrasp.hybrid`.
 METHODS: dict[str, Callable] = {
     "as-icp": _plan_as_icp,
@@ -188,10 +187,11 @@ def plan(
     method : str
         One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"proposals"`` (the
         heuristic proposals of :mod:`steingrasp.proposals`, ranked by the same checks as
-        AS-ICP's particles; no model), ``"as-icp+proposals"`` (both in one pool), ``"ebm"``,
-        ``"hybrid-metrics"``, ``"hybrid"``, ``"hybrid+cost"``, ``"hybrid+fallback"``,
-        ``"hybrid+cost+fallback"``, ``"hybrid+rerank"`` or ``"hybrid+rerank3"`` (the default,
-        :data:`DEFAULT_METHOD`);
+        AS-ICP's particles; no model), ``"as-icp+proposals"`` (both in one pool),
+        ``"as-icp+ebm"`` (the default, :data:`DEFAULT_METHOD`: AS-ICP's grasps ordered by two
+        energy models, in the Rust core, no torch), ``"ebm"``, ``"hybrid-metrics"``,
+        ``"hybrid"`` (the paper's), ``"hybrid+cost"``, ``"hybrid+fallback"``,
+        ``"hybrid+cost+fallback"``, ``"hybrid+rerank"`` or ``"hybrid+rerank3"``;
         :mod:`steingrasp.hybrid` says what each does. The learned methods take
         ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path

@@ -8,6 +8,11 @@ The paper's variants (its ablation), selected by name:
   and rotation: grasp success is local, so a nearby pose mostly fails, and some collide).
 - ``group`` (default): 80 positives per group (duplicated when fewer), each paired with a
   localized perturbation or, half of the time, a simulated failure of the same group.
+- ``hard`` (not the paper's): every positive once, paired with a simulated failure of the same
+  group that the planner's strict collision check passed (any failure where none did). Those
+  are the failures a final order "collision-free first, then energy" must tell apart from the
+  successes: on labelled pools, 35 % of the collision-free candidates hold and under 1 % of the
+  others do.
 
 Poses are ``(t, q)`` (7,) in the world frame; preshapes index the gripper's openings.
 """
@@ -18,10 +23,10 @@ import zlib
 
 import numpy as np
 
-from ..ebm.model import OBJECT_POINTS, object_subset
+from ..ebm.files import OBJECT_POINTS, object_subset
 from ..grasps import FRANKA_TCP, tq_from_pose
 
-VARIANTS = ("raw", "balanced", "localized", "group")
+VARIANTS = ("raw", "balanced", "localized", "group", "hard")
 #: Positives per group of the ``group`` variant (the paper).
 POSITIVES_PER_GROUP = 80
 #: Localized negatives: translation magnitude and rotation angle ranges (m, degrees).
@@ -123,13 +128,16 @@ def build_pairs(shards: list[dict], widths, variant: str = "group", seed: int = 
         pre = np.abs(shard["widths"][:, None] - widths[None, :]).argmin(axis=1)
         pos_idx = np.flatnonzero(labels)
         neg_idx = np.flatnonzero(~labels)
-        if variant == "raw" and len(neg_idx) == 0:
+        if variant in ("raw", "hard") and len(neg_idx) == 0:
             continue
+        if variant == "hard":
+            free_neg = np.flatnonzero(~labels & shard["collision_free"].astype(bool))
+            neg_idx = free_neg if len(free_neg) else neg_idx
         if variant == "group":
             pos_idx = rng.choice(pos_idx, POSITIVES_PER_GROUP, replace=len(pos_idx) < 80)
         n = len(pos_idx)
         pos, pos_pre = tq[pos_idx], pre[pos_idx]
-        if variant == "raw":
+        if variant in ("raw", "hard"):
             k = rng.choice(neg_idx, n)
             neg, neg_pre = tq[k], pre[k]
         elif variant == "balanced":
