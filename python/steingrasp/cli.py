@@ -405,7 +405,7 @@ def _cmd_experiment_report(args: argparse.Namespace) -> int:
     from .experiment.split_report import build_split_report, is_split_run
 
     if is_split_run(args.run):
-        build_split_report(args.run, args.output, title=args.title)
+        build_split_report(args.run, args.output, title=args.title, seeds=args.seeds)
         print(f"wrote {Path(args.output or args.run) / 'README.md'}")
         return 0
     build_report(args.run, args.output)
@@ -598,6 +598,11 @@ def build_parser() -> argparse.ArgumentParser:
     xp.add_argument("run", type=Path)
     xp.add_argument("-o", "--output", type=Path, default=None)
     xp.add_argument("--title", default="Test split report", help="title of a split run's report")
+    xp.add_argument(
+        "--seeds", type=int, default=None,
+        help="a split run's report over the first N seeds of every group (default: all the run "
+        "asked for; a run being extended reports its complete seeds this way)",
+    )  # fmt: skip
     xp.set_defaults(func=_cmd_experiment_report)
     return p
 

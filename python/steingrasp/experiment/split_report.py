@@ -49,10 +49,11 @@ def load_run(run_dir) -> tuple[list[dict], list[dict]]:
     return shards, runs
 
 
-def complete_rates(shards: list[dict]) -> tuple[dict, dict, int]:
+def complete_rates(shards: list[dict], seeds: int | None = None) -> tuple[dict, dict, int]:
     """``({method: {group: rate}}, {group: object}, seeds)`` over the groups every method
-    finished with the run's number of seeds (the largest a shard was asked for)."""
-    seeds = max(int(s["seeds"]) for s in shards)
+    finished with ``seeds`` seeds (default: the run's number, the largest a shard was asked
+    for), each rate over the first ``seeds`` trials."""
+    seeds = int(seeds) if seeds else max(int(s["seeds"]) for s in shards)
     rates: dict = collections.defaultdict(dict)
     obj = {}
     for s in shards:
@@ -99,9 +100,10 @@ def _bin(value: float, bins) -> str:
     return next(label for lo, hi, label in bins if lo <= value < hi)
 
 
-def summarise_split(shards: list[dict], runs: list[dict]) -> dict:
-    """Every figure of the report as a JSON-ready dict (see the module docstring)."""
-    rates, obj, seeds = complete_rates(shards)
+def summarise_split(shards: list[dict], runs: list[dict], seeds: int | None = None) -> dict:
+    """Every figure of the report as a JSON-ready dict (see the module docstring), over the
+    first ``seeds`` trials of each group (default: the run's number of seeds)."""
+    rates, obj, seeds = complete_rates(shards, seeds)
     methods = sorted(rates, key=lambda m: (m != "naive", m != "as-icp", m))
     groups = sorted(next(iter(rates.values()), {}))
     sources = sorted({source_of(obj[g]) for g in groups})
@@ -305,13 +307,16 @@ def is_split_run(run_dir) -> bool:
     return any(s.get("split") in ("validation", "test") for s in shards)
 
 
-def build_split_report(run_dir, out_dir=None, title: str = "Test split report") -> dict:
+def build_split_report(
+    run_dir, out_dir=None, title: str = "Test split report", seeds: int | None = None
+) -> dict:
     """Writes ``split_report.json``, ``README.md`` and ``success.png`` into ``out_dir`` (default:
-    the run folder); returns the summary. ValueError if the run has no readable shard."""
+    the run folder) over the first ``seeds`` trials of each group (default: all the run asked
+    for); returns the summary. ValueError if the run has no readable shard."""
     shards, runs = load_run(run_dir)
     if not shards:
         raise ValueError(f"{run_dir}: no experiment shards")
-    s = summarise_split(shards, runs)
+    s = summarise_split(shards, runs, seeds)
     out = Path(out_dir or run_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "split_report.json").write_text(json.dumps(s, indent=1) + "\n")
