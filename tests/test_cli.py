@@ -215,3 +215,34 @@ def test_train_refuses_a_bad_out_path_before_training(tmp_path):
         cli("train", "--data", tmp_path / "missing", "--out", tmp_path / "model")
     )
     assert "model path must end in .safetensors" in line
+
+
+def _without(modules, *args) -> subprocess.CompletedProcess:
+    """The CLI with ``modules`` made unimportable (as if their extra were not installed)."""
+    code = (
+        "import sys\n"
+        f"for m in {list(modules)!r}: sys.modules[m] = None\n"
+        "from steingrasp.cli import main\n"
+        f"sys.exit(main({[str(a) for a in args]!r}))\n"
+    )
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)  # fmt: skip
+
+
+OPTIONAL = ("torch", "safetensors", "mujoco", "coacd", "trimesh", "pybullet", "rtree")
+
+
+def test_default_plans_without_any_extra(tmp_path):
+    out = _without(OPTIONAL, "plan", CLOUD, "-o", tmp_path / "g.json", "--render",
+                   tmp_path / "g.png", "-q")  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert json.loads((tmp_path / "g.json").read_text())["method"] == "as-icp+ebm"
+
+
+def test_a_missing_extra_is_named(tmp_path):
+    out = _without(OPTIONAL, "plan", CLOUD, "-o", tmp_path / "g.json", "--method", "hybrid", "-q")
+    line = assert_one_line_error(out)
+    assert "'torch'" in line and "steingrasp[train]" in line
+    scene = CLOUD.parent
+    out = _without(OPTIONAL, "evaluate", "--grasps", tmp_path / "none.json", "--scene", scene)
+    assert "steingrasp[sim]" in assert_one_line_error(out)

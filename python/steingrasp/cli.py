@@ -618,6 +618,11 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as e:  # one clear line for the user; --debug shows the rest
         if args.debug:
             raise
+        from .extras import install_hint, missing_extra
+
+        if missing_extra(e):
+            print(f"steingrasp: {install_hint(e)}", file=sys.stderr)
+            return 2
         kind = "error" if isinstance(e, (ValueError, OSError)) else type(e).__name__
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         print(f"steingrasp: {kind}: {msg}", file=sys.stderr)
