@@ -6,3 +6,5 @@ bash scripts/setup.sh
 . .venv/bin/activate
 cargo test --release --quiet
 python -m pytest -q
+# The wheel on its own: built, installed into a fresh venv without torch or MuJoCo, it plans.
+python -m pytest -q -m slow tests/test_wheel.py

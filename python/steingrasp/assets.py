@@ -1,6 +1,7 @@
 """Where steingrasp's bundled assets (grippers, example objects, models) live.
 
-The assets folder is the repository's ``assets/``; set ``STEINGRASP_ASSETS`` to use another one.
+The assets folder ships inside the package (``steingrasp/_assets``: in a checkout a link to the
+repository's ``assets/``, in a wheel a copy of it); set ``STEINGRASP_ASSETS`` to use another one.
 Derived caches (signed-distance grids) go to ``STEINGRASP_CACHE`` or ``~/.cache/steingrasp``.
 """
 
@@ -9,13 +10,18 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+_PACKAGE_ASSETS = Path(__file__).resolve().parent / "_assets"
 _REPO_ASSETS = Path(__file__).resolve().parents[2] / "assets"
 
 
 def asset_dir() -> Path:
     """The assets folder; raises ``FileNotFoundError`` naming where it looked."""
     env = os.environ.get("STEINGRASP_ASSETS")
-    root = Path(env) if env else _REPO_ASSETS
+    if env:
+        root = Path(env)
+    else:
+        # resolve(): in a checkout the link's target, so paths read as the repository's.
+        root = _PACKAGE_ASSETS.resolve() if _PACKAGE_ASSETS.is_dir() else _REPO_ASSETS
     if not root.is_dir():
         raise FileNotFoundError(
             f"steingrasp assets not found at {root}; set STEINGRASP_ASSETS to the repository's "
