@@ -1,8 +1,10 @@
 """Gripper descriptions: the data file, the Rust model built from it, and a registry by name.
 
 A gripper lives in ``assets/grippers/<name>/gripper.json`` (format ``steingrasp.gripper/1``,
-written by ``scripts/build_gripper_assets.py``). Its signed-distance grids are built by the Rust
-core on first use and cached under :func:`steingrasp.assets.cache_dir`.
+written by ``scripts/build_gripper_assets.py``). Its signed-distance grids ship beside it as
+``sdf-<hash>.bin`` (:func:`ship_sdf_grids`; the bundled grippers have them); a gripper without
+them gets its grids built by the Rust core on first use and cached under
+:func:`steingrasp.assets.cache_dir`.
 """
 
 from __future__ import annotations
@@ -44,11 +46,25 @@ def description_path(gripper: str | Path) -> Path:
 def _load(path: str) -> tuple[_core.Gripper, dict]:
     data = Path(path).read_bytes()
     description = json.loads(data)
-    cache = (
-        cache_dir()
-        / f"sdf-{description.get('name', 'gripper')}-{hashlib.sha256(data).hexdigest()[:16]}.bin"
-    )
+    digest = hashlib.sha256(data).hexdigest()[:16]
+    # Grids shipped beside the description (keyed by its hash, so a changed description never
+    # reads stale ones) spare the first plan their ~1.5 s build; else the user's cache.
+    shipped = Path(path).parent / f"sdf-{digest}.bin"
+    cache = shipped if shipped.is_file() else (
+        cache_dir() / f"sdf-{description.get('name', 'gripper')}-{digest}.bin"
+    )  # fmt: skip
     return _core.Gripper(path, str(cache)), description
+
+
+def ship_sdf_grids(gripper: str | Path = DEFAULT_GRIPPER) -> Path:
+    """Builds the gripper's SDF grids into ``sdf-<hash>.bin`` beside its description (what the
+    package ships for the bundled grippers); returns the file."""
+    path = description_path(gripper).resolve()
+    data = path.read_bytes()
+    shipped = path.parent / f"sdf-{hashlib.sha256(data).hexdigest()[:16]}.bin"
+    if not shipped.is_file():
+        _core.Gripper(str(path), str(shipped))
+    return shipped
 
 
 def load_gripper(gripper: str | Path = DEFAULT_GRIPPER) -> _core.Gripper:
