@@ -1,9 +1,12 @@
-"""Timing of the energy-based model: loading the bundled model, energy and its gradient.
+"""Timing of the energy-based model: loading the bundled model, energy and its gradient, torch
+against the Rust core (``steingrasp.ebm.inference.CoreEBM``) in the same run.
 
-Usage: ``python benches/ebm_bench.py [--model NAME_OR_PATH] [--runs N]``. Prints medians of
-``--runs`` repetitions (the machine is shared, so single runs are noisy): the time to load the
-model (DESIGN.md target: at most 0.2 s), the object features of a bundled cloud (once per plan)
-and one batched energy + gradient over J particles (every SVGD iteration of the hybrid planner).
+Usage: ``python benches/ebm_bench.py [--model NAME_OR_PATH] [--runs N] [--threads T]``. Prints
+medians of ``--runs`` repetitions, torch and the core timed alternately (the machine is shared,
+so single runs are noisy): the time to load the model (DESIGN.md target: at most 0.2 s), the
+object features of a bundled cloud (once per plan) and one batched energy + gradient over J
+particles (every SVGD iteration of the hybrid planner), with the ratio torch / core. Both use
+``--threads`` threads (default 1, as in the experiment's workers).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import numpy as np
 import torch
 from steingrasp.assets import asset_dir
 from steingrasp.ebm import DEFAULT_MODEL, load_model
+from steingrasp.ebm.inference import CoreEBM
 from steingrasp.io import load_cloud
 
 
@@ -33,23 +37,38 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default=DEFAULT_MODEL)
     parser.add_argument("--runs", type=int, default=7)
+    parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads")
+    torch.set_num_threads(args.threads)
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; core {args.threads}")
     load_model(args.model)  # warm the import and file caches
+    CoreEBM(args.model)
     t_load = median_time(lambda: load_model(args.model), args.runs)
-    print(f"load model: {t_load * 1e3:.1f} ms median of {args.runs} (target <= 200 ms)")
-    ebm = load_model(args.model)
+    c_load = median_time(lambda: CoreEBM(args.model), args.runs)
+    print(f"load model: torch {t_load * 1e3:.1f} ms, core {c_load * 1e3:.1f} ms "
+          f"(median of {args.runs}; target <= 200 ms)")  # fmt: skip
+    ebm, core = load_model(args.model), CoreEBM(args.model)
     cloud = load_cloud(asset_dir() / "objects/006_mustard_bottle/views/yaw000_h0.70/cloud.ply")
     t_feat = median_time(lambda: ebm.object_features(cloud), args.runs)
-    print(f"object features ({len(cloud)} points): {t_feat * 1e3:.1f} ms")
-    feats = ebm.object_features(cloud)
+    c_feat = median_time(lambda: core.object_features(cloud), args.runs)
+    print(f"object features ({len(cloud)} points): torch {t_feat * 1e3:.1f} ms, "
+          f"core {c_feat * 1e3:.1f} ms")  # fmt: skip
+    feats, cfeats = ebm.object_features(cloud), core.object_features(cloud)
     rng = np.random.default_rng(0)
+    print("| J | torch energy + gradient | core | torch / core |\n|---:|---:|---:|---:|")
     for j in (32, 64, 224):
         q = rng.normal(size=(j, 4))
         q /= np.linalg.norm(q, axis=1, keepdims=True)
         tq = np.concatenate([cloud.mean(axis=0) + rng.normal(0, 0.03, (j, 3)), q], axis=1)
-        t = median_time(lambda tq=tq: ebm.energy(None, tq, grad=True, features=feats), args.runs)
-        print(f"energy + gradient, J = {j}: {t * 1e3:.1f} ms")
+        times = {"torch": [], "core": []}
+        for _ in range(args.runs):  # alternate, so that load changes hit both alike
+            times["torch"].append(median_time(
+                lambda tq=tq: ebm.energy(None, tq, grad=True, features=feats), 1))  # fmt: skip
+            times["core"].append(median_time(
+                lambda tq=tq: core.energy(None, tq, grad=True, features=cfeats,
+                                          threads=args.threads), 1))  # fmt: skip
+        t, c = statistics.median(times["torch"]), statistics.median(times["core"])
+        print(f"| {j} | {t * 1e3:.2f} ms | {c * 1e3:.2f} ms | {t / c:.2f} |")
 
 
 if __name__ == "__main__":

@@ -115,11 +115,20 @@ def test_bad_checkpoints_give_clear_errors(tmp_path, untrained):
     from safetensors.torch import load_file, save_file
 
     tensors = load_file(str(path))
-    tensors.pop(next(k for k in tensors if k.startswith("model.mlp") and k.endswith("weight")))
+    dropped = next(k for k in tensors if k.startswith("model.mlp") and k.endswith("weight"))
+    tensors.pop(dropped)
     other = tmp_path / "o.safetensors"
     save_file(tensors, str(other))
     other.with_suffix(".json").write_text(path.with_suffix(".json").read_text())
-    with pytest.raises(ValueError, match="do not fit"):
+    with pytest.raises(
+        ValueError, match="do not fit.*" + dropped[len("model.") :].replace(".", r"\.")
+    ):
+        load_model(other)
+    # A wrong shape names the tensor too (it used to surface as an IndexError).
+    tensors = load_file(str(path))
+    tensors["model.mlp.3.weight"] = tensors["model.mlp.3.weight"][:, :7].contiguous()
+    save_file(tensors, str(other))
+    with pytest.raises(ValueError, match=r"mlp\.3\.weight"):
         load_model(other)
     cfg = json.loads(path.with_suffix(".json").read_text())
     cfg["format"] = "something/9"

@@ -70,8 +70,11 @@ def load_model(model: str | Path = DEFAULT_MODEL) -> GraspEBM:
     try:
         net.load_state_dict(state, strict=True)
     except RuntimeError as e:
-        first = str(e).strip().splitlines()[0]
-        raise ValueError(f"{weights}: weights do not fit the model ({first})") from e
+        # torch's first line is a header; the next ones name the tensors ("size mismatch for
+        # mlp.3.weight: ...", "Missing key(s) in state_dict: ...").
+        lines = [ln.strip() for ln in str(e).strip().splitlines() if ln.strip()]
+        detail = lines[1] if len(lines) > 1 else (lines[0] if lines else "")
+        raise ValueError(f"{weights}: weights do not fit the model ({detail})") from e
     if "gripper_points" not in tensors or "widths" not in tensors:
         raise ValueError(f"{weights}: missing the gripper point sets")
     return GraspEBM(net, tensors["gripper_points"].numpy(), tensors["widths"].numpy(), config)
