@@ -186,6 +186,10 @@ def test_split_report_pairs_groups_and_bootstraps_over_objects():
     assert lo == hi == pytest.approx(0.75)  # the same rate everywhere: no spread
     assert s["reasons"]["as-icp"]["missed"] == 12 and s["reasons"]["naive"]["success"] == 6
     assert s["commits"] == ["abc"]
+    # Over the first 2 seeds: pb_008 (1 trial of as-icp) is still out, every rate uses 2 trials.
+    two = summarise_split(shards, [], seeds=2)
+    assert two["seeds"] == 2 and two["groups"] == 12
+    assert two["methods"]["as-icp"]["mean"] == pytest.approx(1.0)
 
 
 @pytest.mark.slow

@@ -405,7 +405,8 @@ def _cmd_experiment_report(args: argparse.Namespace) -> int:
     from .experiment.split_report import build_split_report, is_split_run
 
     if is_split_run(args.run):
-        build_split_report(args.run, args.output, title=args.title, seeds=args.seeds)
+        methods = args.methods.split(",") if args.methods else None
+        build_split_report(args.run, args.output, args.title, args.seeds, methods)
         print(f"wrote {Path(args.output or args.run) / 'README.md'}")
         return 0
     build_report(args.run, args.output)
@@ -603,6 +604,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="a split run's report over the first N seeds of every group (default: all the run "
         "asked for; a run being extended reports its complete seeds this way)",
     )  # fmt: skip
+    xp.add_argument("--methods", default=None, help="a split run's report of these methods only")
     xp.set_defaults(func=_cmd_experiment_report)
     return p
 

@@ -308,14 +308,18 @@ def is_split_run(run_dir) -> bool:
 
 
 def build_split_report(
-    run_dir, out_dir=None, title: str = "Test split report", seeds: int | None = None
-) -> dict:
+    run_dir, out_dir=None, title: str = "Test split report", seeds: int | None = None,
+    methods=None,
+) -> dict:  # fmt: skip
     """Writes ``split_report.json``, ``README.md`` and ``success.png`` into ``out_dir`` (default:
     the run folder) over the first ``seeds`` trials of each group (default: all the run asked
-    for); returns the summary. ValueError if the run has no readable shard."""
+    for) of ``methods`` (default: all); returns the summary. ValueError if the run has no
+    readable shard (of those methods)."""
     shards, runs = load_run(run_dir)
+    if methods:
+        shards = [s for s in shards if s["method"] in set(methods)]
     if not shards:
-        raise ValueError(f"{run_dir}: no experiment shards")
+        raise ValueError(f"{run_dir}: no experiment shards" + (f" of {methods}" if methods else ""))
     s = summarise_split(shards, runs, seeds)
     out = Path(out_dir or run_dir)
     out.mkdir(parents=True, exist_ok=True)
