@@ -3,7 +3,7 @@ against the Rust core (``steingrasp.ebm.inference.CoreEBM``) in the same run.
 
 Usage: ``python benches/ebm_bench.py [--model NAME_OR_PATH] [--runs N] [--threads T]``. Prints
 medians of ``--runs`` repetitions, torch and the core timed alternately (the machine is shared,
-so single runs are noisy): the time to load the model (DESIGN.md target: at most 0.2 s), the
+so single runs are noisy): the time to load the model (docs/design.md target: at most 0.2 s), the
 object features of a bundled cloud (once per plan) and one batched energy + gradient over J
 particles (every SVGD iteration of the hybrid planner), with the ratio torch / core. Both use
 ``--threads`` threads (default 1, as in the experiment's workers).

@@ -1,4 +1,4 @@
-"""The energy-based grasp model (DESIGN.md, "EBM"): low energy = a grasp likely to hold.
+"""The energy-based grasp model (docs/design.md, "EBM"): low energy = a grasp likely to hold.
 
 :class:`~steingrasp.ebm.model.GraspEBM` scores hand poses on an object cloud (torch);
 :class:`~steingrasp.ebm.inference.CoreEBM` computes the same energies in the Rust core, without

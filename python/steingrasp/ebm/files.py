@@ -21,7 +21,7 @@ OBJECT_POINTS = 256
 #: Points of the gripper cloud per preshape (a fixed subset of inner-surface and hull points).
 #: The gripper encoder runs every SVGD iteration on every particle, so it is kept small.
 GRIPPER_POINTS = 32
-#: Width of each encoder's output feature (DESIGN.md: 64).
+#: Width of each encoder's output feature (docs/design.md: 64).
 FEATURE = 64
 
 

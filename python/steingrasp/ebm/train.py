@@ -1,10 +1,11 @@
 """Training the energy model on shards: contrastive pairs, Adam, validation on held-out groups.
 
-Loss softplus(E⁺ − E⁻) on (positive, negative) pairs (DESIGN.md): it lowers the energy of grasps
-that held in simulation below that of grasps that did not. Validation uses every labelled grasp
-of the held-out groups (about one in seven, :func:`~steingrasp.data.pairs.is_validation_group`):
-the AUROC of −energy against the simulated label, and the pairwise ranking accuracy (the share of
-(success, failure) pairs of a group whose success has the lower energy).
+Loss softplus(E⁺ − E⁻) on (positive, negative) pairs (docs/design.md): it lowers the energy of
+grasps that held in simulation below that of grasps that did not. Validation uses every labelled
+grasp of the held-out groups (about one in seven,
+:func:`~steingrasp.data.pairs.is_validation_group`): the AUROC of −energy against the simulated
+label, and the pairwise ranking accuracy (the share of (success, failure) pairs of a group whose
+success has the lower energy).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from .model import EnergyModel, GraspEBM, gripper_local_points, object_subset, q
 
 @dataclass
 class TrainConfig:
-    """Training settings (DESIGN.md defaults)."""
+    """Training settings (docs/design.md defaults)."""
 
     variant: str = "group"
     epochs: int = 25

@@ -1,4 +1,4 @@
-"""MuJoCo lift-and-shake evaluation of grasps (DESIGN.md, "The evaluator (MuJoCo)").
+"""MuJoCo lift-and-shake evaluation of grasps (docs/design.md, "The evaluator").
 
 A free-floating Franka hand, welded to a mocap body, starts 5 cm back along its approach axis,
 approaches, closes with the Franka Hand's 70 N, lifts 0.2 m and shakes; each trial ends with

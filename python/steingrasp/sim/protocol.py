@@ -41,7 +41,7 @@ class TrialParams:
     Attributes
     ----------
     pregrasp_offset : float
-        Start this far back along the approach axis (hand −z): 5 cm, DESIGN.md; VGN uses
+        Start this far back along the approach axis (hand −z): 5 cm, docs/design.md; VGN uses
         5 cm too, OMG-Planner 8 cm.
     open_margin : float
         Fingers start open to ``min(width + open_margin, 0.08)``: chosen here (1 cm).
@@ -72,7 +72,7 @@ class TrialParams:
     min_gap : float
         A finger gap below this after closing is ``missed``: chosen here (2 mm).
     lift_height, lift_time, lift_hold : float
-        Lift 0.2 m (DESIGN.md) over ``lift_time`` (0.5 s) and hold (0.1 s): the times
+        Lift 0.2 m (docs/design.md) over ``lift_time`` (0.5 s) and hold (0.1 s): the times
         are chosen here.
     min_lift : float
         The object must rise at least this much with the hand: chosen here (half the lift).
@@ -88,7 +88,7 @@ class TrialParams:
         the peak accelerations (7.4 m/s², 16 rad/s²) and speeds (0.47 m/s, 2.1 rad/s) stay
         inside the arm's Cartesian limits (13 m/s², 25 rad/s², 1.7 m/s, 2.5 rad/s; Franka
         Emika, "Robot and interface specifications"), so no grasp fails to a motion a real
-        arm could not make. Translations plus wrist rotations follow DESIGN.md ("as in
+        arm could not make. Translations plus wrist rotations follow docs/design.md ("as in
         public lift-and-shake protocols"); the amplitudes are chosen here: VGN and
         OMG-Planner do not shake, GraspDataGen tugs with forces of m g in several directions
         instead, ACRONYM's shake is not public.

@@ -22,10 +22,10 @@ from .masses import known_mass
 #: about that of wood or a light plastic part. OMG-Planner gives every object 0.5 kg and
 #: GraspDataGen 1 kg; a density at least scales with size.
 DENSITY = 500.0
-#: Sliding friction coefficient of every contact (DESIGN.md "Friction 1.0 by default").
+#: Sliding friction coefficient of every contact (docs/design.md "Friction 1.0 by default").
 FRICTION = 1.0
 #: Squeeze force of the fingers, N: the Franka Hand's continuous grasping force (Franka
-#: Emika datasheet, DESIGN.md). Each finger presses the object with this force.
+#: Emika datasheet, docs/design.md). Each finger presses the object with this force.
 GRIP_FORCE = 70.0
 #: Position gain of the finger servo on the finger tendon, N/m: chosen here so the servo
 #: saturates at the grip force for any closing error above 2 * GRIP_FORCE / KP = 3.5 mm.
