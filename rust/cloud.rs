@@ -118,7 +118,7 @@ impl ObjectCloud {
 /// point nearest to the cell centre.
 ///
 /// kd-tree queries cost 0.2–1 µs each on a 2k-point cloud (kiddo, measured in
-/// `examples/nnprobe.rs`), and the planner makes millions of them; a lookup here is one index.
+/// `studies/nnprobe.rs`), and the planner makes millions of them; a lookup here is one index.
 /// The grid is built by splatting each point into the cells of its band, so its cost scales with
 /// the number of points, not with the volume.
 pub struct NearestGrid {

@@ -40,7 +40,7 @@ ENERGY_WEIGHT = 10.0
 ENERGY_DECAY = 0.0
 #: Weight of the normalised matching error against the normalised energy in the final order of
 #: ``ebm``, ``hybrid`` and ``hybrid+cost``: 0, the energy alone. Measured on training objects
-#: (48 groups × 2 seeds, twice, ``benches/tune_hybrid.py``, ``reports/tuning/``): with the
+#: (48 groups × 2 seeds, twice, ``studies/tune_hybrid.py``, ``reports/tuning/``): with the
 #: second-round model the top grasp held in 52 % / 44 % of trials at 0 against 46 % / 38 % at 1
 #: (the same particles, only re-ordered); with the first-round model 50 % against 42 %.
 ERROR_WEIGHT = 0.0
@@ -53,7 +53,7 @@ POINT_IN_GRASP_WEIGHT = 1.0
 PARTIAL_ERROR_ONSET = -0.5
 #: The re-ranking of ``hybrid+rerank``, chosen on fully labelled plans (``hybrid+fallback`` with
 #: ``ycb_round2``, planner seed 2000, not an experiment seed; every one of the pool's grasps
-#: lift-and-shaken, ``benches/rerank_pool.py``, ``reports/rerank/``): the top grasp held in 60 %
+#: lift-and-shaken, ``studies/rerank_pool.py``, ``reports/rerank/``): the top grasp held in 60 %
 #: of the 440 groups against 48 % for the strict flag first and one model. The strict flag
 #: rejects many grasps that hold: the finger hull is up to 6 mm fatter than MuJoCo's finger
 #: geoms, and the unseen space behind the surface is often empty.
@@ -65,7 +65,7 @@ RERANK_MODELS = ((RERANK_MODEL, RERANK_MODEL_WEIGHT),)
 #: ``hybrid+rerank3``: the third-round model ``ycb_round3`` (trained on the pool's training
 #: objects too) joins at the plan model's weight. On the pool's groups that model never saw
 #: (144 unseen, 44 of its validation groups) the top grasp held in 63.8 % against 62.2 %
-#: (``benches/rerank_pool.py``), flat between weights 0.5 and 1.
+#: (``studies/rerank_pool.py``), flat between weights 0.5 and 1.
 RERANK3_MODELS = (("ycb_round3", 1.0), (RERANK_MODEL, RERANK_MODEL_WEIGHT))
 #: ``as-icp+ebm``: AS-ICP's grasps over all preshapes, collision-free by the strict check first,
 #: then by the weighted mean of the min–max normalised energies of these ``(model, weight)``

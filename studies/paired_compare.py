@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benches/paired_compare.py reports/experiment BASE OTHER [OTHER ...]
+    python studies/paired_compare.py reports/experiment BASE OTHER [OTHER ...]
 
 For every group that BASE and OTHER both ran, the success rates are taken over the seeds both
 ran, and the difference OTHER − BASE is averaged over groups (all, training, unseen objects),

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benches/pool_probes.py --pool data/ycb_pool --shards reports/experiment/shards \
+    python studies/pool_probes.py --pool data/ycb_pool --shards reports/experiment/shards \
         --out reports/rerank/probes.json
 
 1. **The naive top-down grasp in the pool.** Each group's naive grasp (``steingrasp.baselines

@@ -2,7 +2,7 @@
 many grasps are collision-free and hold cloud points between the pads.
 
 Geometry only: whether the grasps hold in a simulator is the evaluator's job. Run from the
-repository root: ``python scripts/view_summary.py``.
+repository root: ``python studies/view_summary.py``.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benches/rerank_pool.py --pool data/ycb_pool --out reports/rerank
+    python studies/rerank_pool.py --pool data/ycb_pool --out reports/rerank
 
 ``--pool`` holds one dataset shard per group (``steingrasp data generate --method
 hybrid+fallback ...``, every grasp of one plan labelled, ``data/README.md``). For each group the
@@ -204,7 +204,7 @@ def markdown(s: dict) -> str:
     lines = [
         "# Final orders on fully labelled plans",
         "",
-        f"Made by `python benches/rerank_pool.py --pool {s['pool']}`: {s['groups']} groups, "
+        f"Made by `python studies/rerank_pool.py --pool {s['pool']}`: {s['groups']} groups, "
         f"{s['grasps']} grasps, every one lift-and-shaken. Plans: `hybrid+fallback` with "
         f"`{s['model']}`; second model of the ensemble `{s['rerank_model']}` at weight "
         f"{s['rerank_model_weight']}; third model `{s['third_model']}` at weight "

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benches/tune_hybrid.py --method hybrid --groups 48 --seeds 2 --workers 2 \
+    python studies/tune_hybrid.py --method hybrid --groups 48 --seeds 2 --workers 2 \
         --config '{}' --config '{"collision_weight": 5}' [--out runs/tune] [--json PATH]
 
 Each ``--config`` is a JSON object of extra keyword arguments of :func:`steingrasp.plan`. Every

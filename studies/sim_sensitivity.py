@@ -1,7 +1,7 @@
 """Sensitivity of the evaluator: the naive top-down grasp on every bundled view, with friction,
 grip force and object density each set to two values around the defaults (one at a time).
 
-Run from the repository root: ``python scripts/sim_sensitivity.py``; prints a markdown table.
+Run from the repository root: ``python studies/sim_sensitivity.py``; prints a markdown table.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ Objects: the bundled ones (default) or the first ``--ycb N`` graspable meshes of
 (their 8 views are rendered on the fly, their CoACD pieces cached under ~/.cache/steingrasp).
 Writes ``--out`` (JSON with every outcome) and prints markdown tables.
 
-Run from the repository root: ``python scripts/validate_sim.py --seeds 3 --out reports/...``.
+Run from the repository root: ``python studies/validate_sim.py --seeds 3 --out reports/...``.
 """
 
 from __future__ import annotations
