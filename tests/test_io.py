@@ -416,3 +416,22 @@ def test_directory(tmp_path):
     path = tmp_path / "dir.ply"
     path.mkdir()
     assert_load_error(path, "directory")
+
+
+def test_atomic_write_takes_bytes_text_or_a_writer_and_leaves_nothing_on_failure(tmp_path):
+    from steingrasp.io import atomic_write
+
+    assert atomic_write(tmp_path / "a.bin", b"\x00\x01").read_bytes() == b"\x00\x01"
+    assert atomic_write(tmp_path / "b.txt", "µ").read_text(encoding="utf-8") == "µ"
+    atomic_write(tmp_path / "c.bin", lambda f: f.write(b"xyz"))
+    assert (tmp_path / "c.bin").read_bytes() == b"xyz"
+
+    def broken(f):
+        f.write(b"half")
+        raise RuntimeError("disk full")
+
+    (tmp_path / "c.bin").write_bytes(b"old")
+    with pytest.raises(RuntimeError):
+        atomic_write(tmp_path / "c.bin", broken)
+    assert (tmp_path / "c.bin").read_bytes() == b"old"  # the old file is untouched
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.bin", "b.txt", "c.bin"]

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from steingrasp.io import _atomic_write
+from steingrasp.io import atomic_write
 
 __all__ = ["FRANKA_TCP", "GRASP_FORMAT", "GraspSet", "pose_from_tq", "tq_from_pose"]
 
@@ -388,7 +388,7 @@ class GraspSet:
     def save(self, path) -> None:
         """Write the grasp file (JSON, indent 2) atomically: temp file, then ``os.replace``."""
         text = json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"
-        _atomic_write(Path(os.fspath(path)), lambda f: f.write(text.encode("utf-8")))
+        atomic_write(path, text)
 
     @classmethod
     def load(cls, path) -> GraspSet:

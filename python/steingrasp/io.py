@@ -15,7 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SUPPORTED_CLOUD_EXTENSIONS", "as_cloud", "load_cloud", "save_cloud"]
+__all__ = [
+    "SUPPORTED_CLOUD_EXTENSIONS", "as_cloud", "atomic_write", "load_cloud", "save_cloud",
+]  # fmt: skip
 
 #: File extensions understood by :func:`load_cloud` and :func:`save_cloud` (lower case).
 SUPPORTED_CLOUD_EXTENSIONS = (".ply", ".pcd", ".npy", ".npz", ".xyz", ".txt")
@@ -425,23 +427,32 @@ def save_cloud(path, points) -> None:
     p = Path(os.fspath(path))
     try:
         ext = _check_extension(p)
-        _atomic_write(p, _WRITERS[ext], pts)
+        atomic_write(p, lambda f: _WRITERS[ext](f, pts))
     except Exception as exc:
         raise ValueError(f"cannot save point cloud '{p}': {_one_line(exc)}") from exc
 
 
-def _atomic_write(path: Path, writer, *args) -> None:
-    """Call ``writer(binary_file, *args)`` on a temporary file, then rename it onto ``path``.
+def atomic_write(path, content) -> Path:
+    """Writes ``content`` to ``path`` atomically: a temporary file beside it, then a rename, so
+    a reader (or a resumed run) never sees a half-written file.
 
-    Readers therefore never see a partial file. The temporary file is created with
-    ``os.open(..., 0o666)`` so the umask applies, unlike ``tempfile.mkstemp`` (mode 0600).
+    Parameters
+    ----------
+    path : str or path
+    content : bytes, str (written as UTF-8), or a callable ``writer(binary_file)``
+
+    The temporary file is created with ``os.open(..., 0o666)`` so the umask applies, unlike
+    ``tempfile.mkstemp`` (mode 0600), and removed if writing fails.
     """
-    path = Path(path)
+    path = Path(os.fspath(path))
+    if isinstance(content, str):
+        content = content.encode("utf-8")
+    writer = content if callable(content) else (lambda f, data=content: f.write(data))
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
     try:
         with os.fdopen(fd, "wb") as f:
-            writer(f, *args)
+            writer(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -450,6 +461,7 @@ def _atomic_write(path: Path, writer, *args) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+    return path
 
 
 def _write_ply(f, pts: np.ndarray) -> None:

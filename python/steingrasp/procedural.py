@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -50,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from .assets import cache_dir
+from .io import atomic_write
 
 #: Where the objects come from (recorded in the split file).
 SOURCE = "pybullet 3.2.7 wheel, pybullet_data/random_urdfs"
@@ -296,9 +296,7 @@ def prepare(name: str) -> Prepared:
     folder.mkdir(parents=True, exist_ok=True)
     mesh_path = folder / "mesh.obj"
     union = trimesh.util.concatenate(hulls)
-    tmp = folder / f".mesh.{os.getpid()}.obj"
-    union.export(tmp)
-    os.replace(tmp, mesh_path)
+    atomic_write(mesh_path, union.export(file_type="obj"))
     digest = hashlib.sha256(mesh_path.read_bytes()).hexdigest()
     write_pieces(
         folder / "collision",
@@ -331,9 +329,7 @@ def _write_record(folder: Path, sums: dict, prep: Prepared) -> None:
     """Writes ``object.json`` atomically."""
     folder.mkdir(parents=True, exist_ok=True)
     payload = {"prep_version": PREP_VERSION, "source": sums, "object": asdict(prep)}
-    tmp = folder / f".object.{os.getpid()}.json"
-    tmp.write_text(json.dumps(payload, indent=1))
-    os.replace(tmp, folder / "object.json")
+    atomic_write(folder / "object.json", json.dumps(payload, indent=1))
 
 
 def procedural_mesh(name: str) -> Path:

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from steingrasp.grasps import GraspSet
-from steingrasp.io import _atomic_write, as_cloud
+from steingrasp.io import as_cloud, atomic_write
 
 __all__ = ["DEFAULT_VIEWS", "gripper_meshes", "render_grasps", "render_views_sheet"]
 
@@ -595,7 +595,7 @@ def _save(fig, path, dpi) -> Path:
     p = Path(os.fspath(path))
     p.parent.mkdir(parents=True, exist_ok=True)
     try:
-        _atomic_write(p, lambda f: fig.savefig(f, format="png", dpi=dpi))
+        atomic_write(p, lambda f: fig.savefig(f, format="png", dpi=dpi))
     finally:
         fig.clear()
     return p

@@ -27,10 +27,11 @@ No pickles: shards load with ``allow_pickle=False``.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
+
+from ..io import atomic_write
 
 #: Format tag stored in every shard's ``meta``.
 SHARD_FORMAT = "steingrasp.shard/1"
@@ -45,12 +46,8 @@ def write_shard(path: Path, arrays: dict, meta: dict) -> Path:
     never leaves a half-written shard that looks finished."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as f:
-        header = np.array(json.dumps({"format": SHARD_FORMAT, **meta}))
-        np.savez_compressed(f, meta=header, **arrays)
-    os.replace(tmp, path)
-    return path
+    header = np.array(json.dumps({"format": SHARD_FORMAT, **meta}))
+    return atomic_write(path, lambda f: np.savez_compressed(f, meta=header, **arrays))
 
 
 def load_shard(path) -> dict:

@@ -11,12 +11,12 @@ group and its one outcome counts for every seed. Tasks run in a local process po
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from ..data.generate import Group
+from ..io import atomic_write
 
 #: Methods of the experiment: the naive baseline and the planner's methods.
 ALL_METHODS = (
@@ -142,9 +142,7 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
         "plan_params": plan_params,
         "records": records,
     }
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(shard, indent=1))
-    os.replace(tmp, path)
+    atomic_write(path, json.dumps(shard, indent=1))
     return str(path)
 
 
@@ -176,9 +174,7 @@ def record_invocation(out_dir, argv: list[str]) -> None:
     runs.append({"argv": list(argv), "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                  **source_commit()})  # fmt: skip
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(runs, indent=1))
-    os.replace(tmp, path)
+    atomic_write(path, json.dumps(runs, indent=1))
 
 
 def load_task_shard(path) -> dict:
