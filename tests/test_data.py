@@ -15,8 +15,8 @@ from steingrasp.data import (  # noqa: E402
     load_shards,
     merge_shards,
 )  # fmt: skip
-from steingrasp.data.pairs import VARIANTS, build_pairs, perturb  # noqa: E402
 from steingrasp.data.shards import write_shard  # noqa: E402
+from steingrasp.ebm.pairs import VARIANTS, build_pairs, perturb  # noqa: E402
 from steingrasp.grasps import tq_from_pose  # noqa: E402
 
 FAST = {"particles": 2, "iterations": 5}

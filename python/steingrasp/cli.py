@@ -416,7 +416,7 @@ def _cmd_experiment_report(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``steingrasp``."""
-    from .data.pairs import VARIANTS
+    from .ebm.pairs import VARIANTS
 
     p = argparse.ArgumentParser(
         prog="steingrasp",
@@ -550,7 +550,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--out", type=Path, default=Path("out/model.safetensors"))
     tr.add_argument(
         "--variant", choices=VARIANTS, default="group",
-        help="training pairs (steingrasp.data.pairs; default: group)",
+        help="training pairs (steingrasp.ebm.pairs; default: group)",
     )  # fmt: skip
     tr.add_argument("--epochs", type=int, default=25)
     tr.add_argument("--batch", type=int, default=64)

@@ -1,9 +1,9 @@
-"""Grasp datasets: generation with AS-ICP and the MuJoCo evaluator, shards, and training pairs.
+"""Grasp datasets: generation with AS-ICP and the MuJoCo evaluator, and their shards.
 
-A *group* is one object seen from one view (docs/design.md): 4 yaws × 2 camera heights per object.
-:func:`~steingrasp.data.generate.generate` writes one shard per group (see
-:mod:`steingrasp.data.shards` for the format); :mod:`steingrasp.data.pairs` turns shards into the
-positive/negative pairs the energy-based model trains on.
+A *group* is one object seen from one view (docs/design.md). :func:`~steingrasp.data.generate.
+generate` writes one shard per group (see :mod:`steingrasp.data.shards` for the format);
+:mod:`steingrasp.ebm.pairs` turns shards into the pairs the energy model trains on (the data
+package does not import the model).
 """
 
 from .generate import Group, generate, groups_for

@@ -3,7 +3,7 @@
 Loss softplus(E⁺ − E⁻) on (positive, negative) pairs (docs/design.md): it lowers the energy of
 grasps that held in simulation below that of grasps that did not. Validation uses every labelled
 grasp of the held-out groups (about one in seven,
-:func:`~steingrasp.data.pairs.is_validation_group`): the AUROC of −energy against the simulated
+:func:`~steingrasp.ebm.pairs.is_validation_group`): the AUROC of −energy against the simulated
 label, and the pairwise ranking accuracy (the share of (success, failure) pairs of a group whose
 success has the lower energy).
 """
@@ -17,9 +17,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from ..data.pairs import build_pairs, group_name, is_validation_group
 from ..grasps import tq_from_pose
 from .model import EnergyModel, GraspEBM, gripper_local_points, object_subset, quat_to_matrix
+from .pairs import build_pairs, group_name, is_validation_group
 
 
 @dataclass

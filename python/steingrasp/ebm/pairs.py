@@ -23,8 +23,8 @@ import zlib
 
 import numpy as np
 
-from ..ebm.files import OBJECT_POINTS, object_subset
 from ..grasps import FRANKA_TCP, tq_from_pose
+from .files import OBJECT_POINTS, object_subset
 
 VARIANTS = ("raw", "balanced", "localized", "group", "hard")
 #: Positives per group of the ``group`` variant (the paper).
