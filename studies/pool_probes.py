@@ -29,7 +29,7 @@ import torch
 from steingrasp.data.shards import load_shard
 from steingrasp.ebm.checkpoint import model_paths
 from steingrasp.ebm.model import OBJECT_POINTS, object_subset
-from steingrasp.grasps import FRANKA_TCP, pose_from_tq
+from steingrasp.grasps import default_tcp, pose_from_tq
 from steingrasp.grippers import load_gripper
 from steingrasp.hybrid import RERANK3_MODELS, RERANK_MODEL, _rerank, get_model
 from steingrasp.objects import load_split
@@ -44,7 +44,7 @@ def with_naive(shard: dict, record: dict) -> dict:
     """The shard with the naive grasp of an experiment record appended (pose from its TCP)."""
     q = np.asarray(record["quaternion"], float)
     rot = pose_from_tq(np.zeros(3), q)[:3, :3]
-    pose = pose_from_tq(np.asarray(record["tcp"]) - rot @ np.asarray(FRANKA_TCP), q)
+    pose = pose_from_tq(np.asarray(record["tcp"]) - rot @ default_tcp(), q)
     out = dict(shard)
     out["poses"] = np.concatenate([shard["poses"], pose[None]])
     out["widths"] = np.concatenate([shard["widths"], [record["width"]]])

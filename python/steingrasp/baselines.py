@@ -9,11 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .grasps import GraspSet
+from .grasps import GraspSet, default_tcp
 from .io import as_cloud
-
-#: The Franka hand's TCP in its hand frame (gripper.json "tcp").
-_TCP_LOCAL = np.array([0.0, 0.0, 0.1029])
 
 
 def top_down(cloud, table_z: float | None = None, width: float = 0.08) -> GraspSet:
@@ -45,7 +42,8 @@ def top_down(cloud, table_z: float | None = None, width: float = 0.08) -> GraspS
     tcp = np.array([centroid[0], centroid[1], max(pts[:, 2].max() - 0.03, table + 0.02)])
     pose = np.eye(4)
     pose[:3, :3] = rot
-    pose[:3, 3] = tcp - rot @ _TCP_LOCAL
+    tcp_local = default_tcp()
+    pose[:3, 3] = tcp - rot @ tcp_local
     return GraspSet(
         poses=pose[None],
         widths=np.array([width]),
@@ -54,5 +52,5 @@ def top_down(cloud, table_z: float | None = None, width: float = 0.08) -> GraspS
         collision_free=np.array([True]),
         energies=None,
         method="top-down",
-        tcp_local=_TCP_LOCAL.copy(),
+        tcp_local=tcp_local,
     )

@@ -3,7 +3,8 @@
 A grasp pose is the pose of the gripper's hand body frame in the cloud's frame ("world", +z up,
 metres): the hand's +z axis is the approach direction (palm towards fingertips), the fingers
 close along its ±y axis and its origin is at the flange. The tool-centre point (TCP) is a fixed
-point of the hand frame, ``(0, 0, 0.1029)`` m for the Franka hand.
+point of the hand frame, read from the gripper's description (``gripper.json`` "tcp";
+``(0, 0, 0.1029)`` m for the Franka hand).
 
 File layout (grasps best first)::
 
@@ -29,13 +30,28 @@ import numpy as np
 
 from steingrasp.io import atomic_write
 
-__all__ = ["FRANKA_TCP", "GRASP_FORMAT", "GraspSet", "pose_from_tq", "tq_from_pose"]
+__all__ = ["GRASP_FORMAT", "GraspSet", "default_tcp", "pose_from_tq", "tq_from_pose"]
 
 #: Value of the ``"format"`` key of a grasp file.
 GRASP_FORMAT = "steingrasp.grasps/1"
 
-#: Tool-centre point of the Franka Panda hand in its hand frame, metres.
-FRANKA_TCP = (0.0, 0.0, 0.1029)  # pad centre of the bundled hand (gripper.json "tcp")
+
+def default_tcp(gripper: str | None = None) -> np.ndarray:
+    """The TCP ``(3,)`` in the hand frame of ``gripper`` (default: the bundled default hand),
+    from its description."""
+    from .grippers import DEFAULT_GRIPPER, description_tcp
+
+    return description_tcp(gripper or DEFAULT_GRIPPER)
+
+
+def _known_tcp(gripper: str | None) -> np.ndarray | None:
+    """The TCP of a gripper this installation has a description of, else None (a grasp file
+    may name a gripper that is not installed here)."""
+    try:
+        return default_tcp(gripper)
+    except (ValueError, OSError):
+        return None
+
 
 _ORTHO_TOL = 1e-6
 _TCP_TOL = 1e-6  # metres; slack for tcp vs pose consistency in files
@@ -197,7 +213,7 @@ class GraspSet:
     method: str = "as-icp"
     seed: int | None = None
     frame: str = "world"
-    tcp_local: np.ndarray = field(default_factory=lambda: np.array(FRANKA_TCP))
+    tcp_local: np.ndarray = field(default_factory=default_tcp)
     timing_s: dict[str, float] = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
 
@@ -379,7 +395,7 @@ class GraspSet:
             method=d["method"],
             seed=d["seed"],
             frame=d["frame"],
-            tcp_local=_tcp_local_from(poses, tcp),
+            tcp_local=_tcp_local_from(poses, tcp, _known_tcp(d["gripper"])),
             timing_s=d["timing_s"],
             meta=d.get("meta", {}),
         )
@@ -535,10 +551,11 @@ def _parse_grasp(i: int, g) -> tuple:
     )
 
 
-def _tcp_local_from(poses: np.ndarray, tcp: np.ndarray) -> np.ndarray:
-    """Recover the hand-frame TCP from world TCPs, checking all grasps agree."""
+def _tcp_local_from(poses: np.ndarray, tcp: np.ndarray, known: np.ndarray | None) -> np.ndarray:
+    """Recover the hand-frame TCP from world TCPs, checking all grasps agree; ``known`` is the
+    named gripper's TCP if its description is installed (snapped to, and used when empty)."""
     if len(poses) == 0:
-        return np.array(FRANKA_TCP)
+        return np.array(known) if known is not None else default_tcp()
     # Validate first so a bad rotation is reported as such, not as an inconsistent tcp.
     _check_poses(poses, label="grasp {i}: 'pose'")
     local = np.einsum("nji,nj->ni", poses[:, :3, :3], tcp - poses[:, :3, 3])
@@ -549,9 +566,9 @@ def _tcp_local_from(poses: np.ndarray, tcp: np.ndarray) -> np.ndarray:
             f"grasp {i}: 'tcp' is inconsistent with its pose (differs by {dev[i]:.3g} m from "
             "the tool-centre point implied by grasp 0)"
         )
-    # Snap to the known Franka TCP to avoid carrying float noise through round trips.
-    if np.allclose(local[0], FRANKA_TCP, rtol=0.0, atol=1e-12):
-        return np.array(FRANKA_TCP)
+    # Snap to the gripper's known TCP to avoid carrying float noise through round trips.
+    if known is not None and np.allclose(local[0], known, rtol=0.0, atol=1e-12):
+        return np.array(known)
     return local[0]
 
 

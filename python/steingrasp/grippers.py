@@ -14,6 +14,8 @@ import hashlib
 import json
 from pathlib import Path
 
+import numpy as np
+
 from . import _core
 from .assets import asset_dir, cache_dir
 
@@ -65,6 +67,22 @@ def ship_sdf_grids(gripper: str | Path = DEFAULT_GRIPPER) -> Path:
     if not shipped.is_file():
         _core.Gripper(str(path), str(shipped))
     return shipped
+
+
+@functools.lru_cache(maxsize=8)
+def _tcp_of(path: str) -> tuple[float, float, float]:
+    tcp = json.loads(Path(path).read_text()).get("tcp")
+    try:
+        x, y, z = (float(v) for v in tcp)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{path}: 'tcp' must be 3 numbers, got {tcp!r}") from e
+    return x, y, z
+
+
+def description_tcp(gripper: str | Path = DEFAULT_GRIPPER) -> np.ndarray:
+    """The tool-centre point ``(3,)`` in the hand frame, metres (``gripper.json`` "tcp"), read
+    from the description alone (no SDF grids are loaded)."""
+    return np.array(_tcp_of(str(description_path(gripper).resolve())))
 
 
 def load_gripper(gripper: str | Path = DEFAULT_GRIPPER) -> _core.Gripper:

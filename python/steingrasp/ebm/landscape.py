@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..grasps import FRANKA_TCP
+from ..grasps import default_tcp
 
 
 def _down_rotation(close_dir: np.ndarray) -> np.ndarray:
@@ -29,7 +29,7 @@ def _tq(rot: np.ndarray, tcps: np.ndarray) -> np.ndarray:
 
     poses = np.tile(np.eye(4), (len(tcps), 1, 1))
     poses[:, :3, :3] = rot
-    poses[:, :3, 3] = tcps - rot @ np.asarray(FRANKA_TCP)
+    poses[:, :3, 3] = tcps - rot @ default_tcp()
     t, q = tq_from_pose(poses)
     return np.concatenate([t, q], axis=1)
 

@@ -23,7 +23,7 @@ import zlib
 
 import numpy as np
 
-from ..grasps import FRANKA_TCP, tq_from_pose
+from ..grasps import default_tcp, tq_from_pose
 from .files import OBJECT_POINTS, object_subset
 
 VARIANTS = ("raw", "balanced", "localized", "group", "hard")
@@ -82,7 +82,7 @@ def perturb(tq: np.ndarray, rng) -> np.ndarray:
     half = np.deg2rad(rng.uniform(*ANGLE_RANGE, size=(n, 1))) / 2
     dq = np.concatenate([np.cos(half), np.sin(half) * axis], axis=1)
     q = _quat_mul(dq, tq[:, 3:])
-    tcp_local = np.tile(np.asarray(FRANKA_TCP), (n, 1))
+    tcp_local = np.tile(default_tcp(), (n, 1))
     tcp = tq[:, :3] + _rotate(tq[:, 3:], tcp_local) + d
     return np.concatenate([tcp - _rotate(q, tcp_local), q], axis=1)
 
@@ -92,7 +92,7 @@ def random_poses(cloud: np.ndarray, n: int, rng) -> np.ndarray:
     lo, hi = cloud.min(axis=0) - 0.05, cloud.max(axis=0) + 0.05
     tcp = rng.uniform(lo, hi, size=(n, 3))
     q = _random_rotations(rng, n)
-    return np.concatenate([tcp - _rotate(q, np.tile(np.asarray(FRANKA_TCP), (n, 1))), q], axis=1)
+    return np.concatenate([tcp - _rotate(q, np.tile(default_tcp(), (n, 1))), q], axis=1)
 
 
 def build_pairs(shards: list[dict], widths, variant: str = "group", seed: int = 0) -> dict:

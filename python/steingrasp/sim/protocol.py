@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 import mujoco
 import numpy as np
 
+from ..grasps import default_tcp
 from .scene import Handles
 
 #: The outcome reasons, in the order the protocol checks them.
@@ -26,8 +27,9 @@ REASONS = (
     "dropped_on_shake",
     "success",
 )
-#: Tool-centre point in the hand frame, m (gripper.json "tcp").
-TCP = np.array([0.0, 0.0, 0.1029])
+#: Tool-centre point in the hand frame, m, read from the bundled hand's gripper.json ("tcp"):
+#: the simulated hand is that hand.
+TCP = default_tcp()
 #: Largest finger opening, m (gripper.json "max_width"; each finger slides 0..0.04).
 MAX_WIDTH = 0.08
 
