@@ -56,9 +56,9 @@ def test_unreadable_frozen_split_is_a_clear_error(tmp_path, monkeypatch):
 
 
 def test_a_procedural_object_is_prepared_as_documented():
+    from steingrasp.masses import known_mass
     from steingrasp.objects import footprint_width
     from steingrasp.sim.collision import collision_pieces
-    from steingrasp.sim.masses import known_mass
     from steingrasp.sim.scene import build_scene
 
     p = procedural.prepare("pb_000")  # a 3 x 9 x 12 cm slab at the URDF's scale

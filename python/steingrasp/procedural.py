@@ -29,13 +29,13 @@ Preparing object ``pb_NNN`` (:func:`prepare`, cached under ``<cache>/procedural/
    the union of the pieces (Monte-Carlo, seeded; the pieces overlap, so their volumes do not
    add), the density drawn per object, log-uniform in :data:`DENSITY_RANGE`, which is the
    interquartile range of measured mass / mesh volume over the 40 YCB objects of the split with
-   a known mass (Calli et al. 2015 masses, :mod:`steingrasp.sim.masses`; median 490 kg/m³): most
+   a known mass (Calli et al. 2015 masses, :mod:`steingrasp.masses`; median 490 kg/m³): most
    household objects are hollow or porous, so their effective density is well below water's.
    No object weighs less than :data:`MIN_MASS`.
 
 The prepared folder holds ``mesh.obj`` (the union, resting frame, metres), ``collision/`` (the
 pieces, in the layout of :func:`steingrasp.sim.collision.collision_pieces`) and ``object.json``
-(mass, density, scales, source checksums), which :func:`steingrasp.sim.masses.known_mass` reads.
+(mass, density, scales, source checksums), which :func:`steingrasp.masses.known_mass` reads.
 """
 
 from __future__ import annotations

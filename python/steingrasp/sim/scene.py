@@ -15,8 +15,8 @@ import mujoco
 import numpy as np
 
 from ..assets import asset_dir
+from ..masses import known_mass
 from .collision import collision_pieces
-from .masses import known_mass
 
 #: Object density, kg/m³, for meshes without a measured mass (see :mod:`.masses`): chosen here,
 #: about that of wood or a light plastic part. OMG-Planner gives every object 0.5 kg and
@@ -133,7 +133,7 @@ def build_scene(
         Height of the table plane, world frame, metres.
     density : float, optional
         Object density, kg/m³. By default a YCB object gets its measured mass
-        (:func:`~steingrasp.sim.masses.known_mass`) and any other mesh :data:`DENSITY`.
+        (:func:`~steingrasp.masses.known_mass`) and any other mesh :data:`DENSITY`.
     friction : float
         Sliding friction of every geom (:data:`FRICTION`); MuJoCo takes the max of a pair.
     grip_force : float

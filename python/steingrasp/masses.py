@@ -92,7 +92,7 @@ def known_mass(mesh_path: str | Path) -> float | None:
     """The mass (kg) of the object a mesh stands for, or None if unknown: the measured mass of a
     YCB object, or the mass a prepared procedural object records beside its mesh
     (:mod:`steingrasp.procedural`, step 5)."""
-    from ..procedural import recorded_mass
+    from .procedural import recorded_mass
 
     key = ycb_id(mesh_path)
     if key in YCB_MASSES:
