@@ -399,10 +399,7 @@ impl Ebm {
     /// Reads a model written by `steingrasp.ebm.save_model`: tensors `model.*` (the torch
     /// state dict), `gripper_points` `(P, G, 3)` and `widths` `(P,)`.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| CoreError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let bytes = std::fs::read(path).map_err(|e| CoreError::io(path, &e))?;
         Self::from_bytes(&bytes, &path.display().to_string())
     }
 

@@ -111,10 +111,7 @@ impl Gripper {
     /// this very description, otherwise they are built (and written there when `cache_path` is
     /// given and writable).
     pub fn from_file(path: &Path, cache_path: Option<&Path>) -> Result<Self> {
-        let text = std::fs::read(path).map_err(|e| CoreError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read(path).map_err(|e| CoreError::io(path, &e))?;
         let file: GripperFile = serde_json::from_slice(&text)
             .map_err(|e| format_error(path, format!("not a valid gripper description: {e}")))?;
         let key = fnv1a(&text);

@@ -14,7 +14,9 @@ use crate::svgd::{annealing, direction, median_bandwidth, Kernel};
 use nalgebra::Matrix4;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
-use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyOSError, PyPermissionError, PyRuntimeError, PyValueError,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -32,10 +34,11 @@ impl From<CoreError> for PyErr {
             CoreError::InvalidInput(_) | CoreError::Format { .. } => {
                 PyValueError::new_err(e.to_string())
             }
-            CoreError::Io { message, .. } if message.contains("No such file") => {
-                PyFileNotFoundError::new_err(e.to_string())
-            }
-            CoreError::Io { .. } => PyOSError::new_err(e.to_string()),
+            CoreError::Io { kind, .. } => match kind {
+                std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(e.to_string()),
+                std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(e.to_string()),
+                _ => PyOSError::new_err(e.to_string()),
+            },
             CoreError::Internal(_) => PyRuntimeError::new_err(e.to_string()),
         }
     }

@@ -478,9 +478,15 @@ def test_icp_step_rejects_bad_extra_scores(gripper):
     assert run.iteration == 1 and run.states.shape == (4, 7)
 
 
-def test_missing_gripper_file():
-    with pytest.raises((FileNotFoundError, ValueError), match="nonexistent"):
+def test_missing_gripper_file(tmp_path):
+    # The I/O error's kind picks the exception, not its message's wording.
+    with pytest.raises(FileNotFoundError, match="nonexistent"):
         _core.Gripper("/nonexistent.json")
+    with pytest.raises(FileNotFoundError, match="nonexistent"):
+        _core.Ebm("/nonexistent.safetensors")
+    with pytest.raises(OSError) as info:
+        _core.Gripper(str(tmp_path))  # a folder: readable name, not a file
+    assert not isinstance(info.value, FileNotFoundError)
 
 
 @pytest.mark.parametrize("fraction", [0.0, 0.001, 0.5, 0.999])
