@@ -8,7 +8,7 @@ use crate::collision::{clearances, collision_penalty};
 use crate::error::CoreError;
 use crate::gripper::Gripper;
 use crate::icp::{matching_error, MatchParams};
-use crate::planner::{Grasp, PlanParams, SteinIcp};
+use crate::planner::{Grasp, SteinIcp};
 use crate::pose::{normalize, State, Vec3};
 use crate::svgd::{annealing, direction, median_bandwidth, Kernel};
 use nalgebra::Matrix4;
@@ -24,6 +24,9 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
 mod ebm;
+mod params;
+
+use params::plan_params;
 
 /// A `(values (n,), gradients (n, k))` pair of arrays.
 type ValuesAndGradients<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
@@ -194,62 +197,6 @@ fn states_to_array(states: &[State]) -> Array2<f64> {
 
 fn vecs_to_array(points: &[Vec3]) -> Array2<f64> {
     Array2::from_shape_fn((points.len(), 3), |(i, k)| points[i][k])
-}
-
-/// Parses planner parameters from a dict, rejecting unknown keys.
-fn plan_params(params: Option<&Bound<'_, PyDict>>) -> PyResult<PlanParams> {
-    let mut p = PlanParams::default();
-    let Some(d) = params else { return Ok(p) };
-    for (k, v) in d.iter() {
-        let key: String = k.extract()?;
-        let as_f = || -> PyResult<f64> {
-            v.extract::<f64>()
-                .map_err(|_| PyValueError::new_err(format!("parameter {key} must be a number")))
-        };
-        let as_u = || -> PyResult<usize> {
-            v.extract::<usize>().map_err(|_| {
-                PyValueError::new_err(format!("parameter {key} must be a non-negative integer"))
-            })
-        };
-        match key.as_str() {
-            "particles" => p.particles = as_u()?,
-            "iterations" => p.iterations = as_u()?,
-            "batch" => p.batch = as_u()?,
-            "collision_batch" => p.collision_batch = as_u()?,
-            "cutoff" => p.matching.cutoff = as_f()?,
-            "length_scale" => p.matching.length_scale = as_f()?,
-            "match_weight" => p.match_weight = as_f()?,
-            "centroid_weight" => p.centroid_weight = as_f()?,
-            "collision_weight" => p.collision_weight = as_f()?,
-            "collision_margin" => p.collision_margin = as_f()?,
-            "object_clearance" => p.object_clearance = as_f()?,
-            "table_clearance" => p.table_clearance = as_f()?,
-            "init_spread" => p.init_spread = as_f()?,
-            "max_approach_z" => p.max_approach_z = as_f()?,
-            "learning_rate" => p.learning_rate = as_f()?,
-            "bandwidth_t" => p.bandwidth_t = as_f()?,
-            "cycles" => p.cycles = as_u()?,
-            "power" => p.power = as_f()?,
-            "min_points_in_grasp" => p.min_points_in_grasp = as_u()?,
-            "contact_distance" => p.contact_distance = as_f()?,
-            "min_tcp_depth" => p.min_tcp_depth = as_f()?,
-            "min_pad_contacts" => p.min_pad_contacts = as_u()?,
-            "closing_line_radius" => p.closing_line_radius = as_f()?,
-            "min_points_on_line" => p.min_points_on_line = as_u()?,
-            "seed" => {
-                p.seed = v.extract::<u64>().map_err(|_| {
-                    PyValueError::new_err("seed must be a non-negative integer below 2**64")
-                })?
-            }
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "unknown planner parameter {other:?}"
-                )))
-            }
-        }
-    }
-    p.validate()?;
-    Ok(p)
 }
 
 /// A parallel-jaw gripper loaded from its description file (`gripper.json`).
@@ -809,6 +756,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGripper>()?;
     m.add_class::<PySteinIcp>()?;
     m.add_class::<ebm::PyEbm>()?;
+    m.add_function(wrap_pyfunction!(params::default_params, m)?)?;
     m.add_function(wrap_pyfunction!(plan_as_icp, m)?)?;
     m.add_function(wrap_pyfunction!(matching_cost, m)?)?;
     m.add_function(wrap_pyfunction!(collision, m)?)?;

@@ -97,6 +97,7 @@ class Ebm:
         threads: int | None = None,
     ) -> _F64 | tuple[_F64, _F64]: ...
 
+def default_params() -> dict[str, int | float]: ...
 def plan_as_icp(
     cloud: _F64,
     gripper: Gripper,

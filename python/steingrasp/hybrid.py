@@ -77,7 +77,7 @@ RERANK3_MODELS = (("ycb_round3", 1.0), (RERANK_MODEL, RERANK_MODEL_WEIGHT))
 POOL_MODELS = (("frozen_hard", 1.0), ("ycb_round2", 1.0))
 #: Gate of the final order: table clearance above this (the core's default ``table_clearance``;
 #: a plan's own ``table_clearance`` replaces it),
-RERANK_TABLE_CLEARANCE = 0.003
+RERANK_TABLE_CLEARANCE = float(_core.default_params()["table_clearance"])
 #: hull at most this deep into the observed points (the core's clearance is the signed distance),
 RERANK_OBJECT_TOLERANCE = 0.005
 #: and at most this far into the unseen space beyond ``occlusion_tolerance``, metres.
@@ -237,7 +237,7 @@ def plan_learned(
     )  # fmt: skip
     feats = ebm.object_features(cloud)
     t1 = time.perf_counter()
-    iterations = int(params.get("iterations", 100))
+    iterations = int(params.get("iterations", _core.default_params()["iterations"]))
     energy_s = 0.0
     bar = None
     if progress:

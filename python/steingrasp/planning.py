@@ -21,11 +21,14 @@ from .io import as_cloud, load_cloud
 DEFAULT_MAX_POINTS = 4096
 #: Clouds above this many points are first randomly thinned (bounded memory for the voxel grid).
 _PRETHIN_POINTS = 200_000
-#: Planner defaults that the Python API exposes by name (the rest go through ``**params``).
-DEFAULT_PARTICLES = 32
-DEFAULT_ITERATIONS = 100
-DEFAULT_CUTOFF = 0.02
-DEFAULT_LENGTH_SCALE = 0.01
+#: The core's planner defaults (``PlanParams::default()`` in ``rust/planner.rs``, the one
+#: source): every name ``**params`` accepts, with its default.
+CORE_DEFAULTS: dict = dict(_core.default_params())
+#: Those the Python API exposes by name (the rest go through ``**params``).
+DEFAULT_PARTICLES = int(CORE_DEFAULTS["particles"])
+DEFAULT_ITERATIONS = int(CORE_DEFAULTS["iterations"])
+DEFAULT_CUTOFF = float(CORE_DEFAULTS["cutoff"])
+DEFAULT_LENGTH_SCALE = float(CORE_DEFAULTS["length_scale"])
 #: TCP-to-centre pull when a viewpoint is given (the core's default of 1 applies otherwise). On a
 #: single view the matching term alone settles the pads on the visible front, a pinch that closes
 #: on air; pulling the TCP to the centre estimated behind that surface keeps the object between
