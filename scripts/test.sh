@@ -4,6 +4,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 . .venv/bin/activate
+# Lints first: they are quick and fail fast.
+ruff check python tests studies benches scripts
+cargo clippy --all-targets --features python --quiet -- -D warnings
 cargo test --release --quiet
 python -m pytest -q
 # The wheel on its own: built, installed into a fresh venv without torch or MuJoCo, it plans.
