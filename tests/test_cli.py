@@ -246,3 +246,16 @@ def test_a_missing_extra_is_named(tmp_path):
     scene = CLOUD.parent
     out = _without(OPTIONAL, "evaluate", "--grasps", tmp_path / "none.json", "--scene", scene)
     assert "steingrasp[sim]" in assert_one_line_error(out)
+
+
+def test_version_and_other_formats(tmp_path):
+    out = cli("--version")
+    assert out.returncode == 0 and out.stdout.startswith("steingrasp ")
+    args = ("plan", CLOUD, "--method", "as-icp", "--particles", 4, "--iterations", 10, "-q")
+    out = cli(*args, "-o", tmp_path / "g.npy", "--format", "graspnet")
+    assert out.returncode in (0, 3), out.stderr
+    assert np.load(tmp_path / "g.npy").shape == (10, 17)
+    out = cli(*args, "-o", tmp_path / "p.json", "--format", "posearray", "--frame", "tcp")
+    assert out.returncode in (0, 3), out.stderr
+    d = json.loads((tmp_path / "p.json").read_text())
+    assert d["frame"] == "tcp" and len(d["poses"]) == 10

@@ -59,7 +59,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             return 3
         grasps = grasps[np.flatnonzero(grasps.collision_free)]
     kept = grasps.top(args.top) if args.top else grasps
-    kept.save(args.output)
+    from .formats import save_grasps
+
+    save_grasps(kept, args.output, args.format, args.frame)
     if not args.quiet:
         print(
             f"planned {len(grasps)} grasps ({free} collision-free) on "
@@ -414,6 +416,18 @@ def _cmd_experiment_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _version() -> str:
+    """The installed package's version (the core's when the metadata is missing)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("steingrasp")
+    except PackageNotFoundError:
+        from . import _core
+
+        return _core.__version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``steingrasp``."""
     from .ebm.pairs import VARIANTS
@@ -423,11 +437,23 @@ def build_parser() -> argparse.ArgumentParser:
         description="Grasp planning from a single partial point cloud (Stein ICP).",
     )
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    p.add_argument("--version", action="version", version=f"steingrasp {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
 
     pl = sub.add_parser("plan", help="plan grasps on a point-cloud file")
     pl.add_argument("cloud", help="point cloud: .ply, .pcd, .npy, .npz, .xyz or .txt (metres)")
     pl.add_argument("-o", "--output", default="grasps.json", help="grasp file to write")
+    pl.add_argument(
+        "--format", choices=("json", "graspnet", "posearray", "poses"), default="json",
+        help="json: the steingrasp grasp file; graspnet: a .npy GraspGroup array (n x 17, "
+        "approach along x); posearray: ROS PoseArray-style JSON (xyzw quaternions); poses: a .npy "
+        "of (n, 4, 4) poses (default: json)",
+    )  # fmt: skip
+    pl.add_argument(
+        "--frame", choices=("hand", "tcp"), default="hand",
+        help="frame of the posearray and poses formats: the hand frame (flange) or the TCP frame "
+        "(same axes, origin between the pads) (default: hand)",
+    )  # fmt: skip
     pl.add_argument("--render", metavar="PNG", help="also draw the cloud and the best grasps")
     pl.add_argument(
         "--method",
