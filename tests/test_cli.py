@@ -171,7 +171,6 @@ def test_evaluate_runs_the_planned_grasps(planned, tmp_path):
         "2",
         "-o",
         str(out_json),
-        "-q",
     )
     assert out.returncode == 0, out.stderr
     outcomes = json.loads(out_json.read_text())["outcomes"]
@@ -259,3 +258,31 @@ def test_version_and_other_formats(tmp_path):
     assert out.returncode in (0, 3), out.stderr
     d = json.loads((tmp_path / "p.json").read_text())
     assert d["frame"] == "tcp" and len(d["poses"]) == 10
+
+
+def test_exit_codes_tell_usage_from_bad_input(tmp_path):
+    bad = cli("plan", tmp_path / "nope.ply", "-o", tmp_path / "g.json")
+    assert bad.returncode == 1  # bad input
+    usage = cli("plan", "--no-such-flag")
+    assert usage.returncode == 2  # usage error (argparse)
+    assert "exit codes:" in cli("--help").stdout
+
+
+def test_json_prints_only_the_result_on_stdout(tmp_path):
+    out = cli("plan", CLOUD, "--method", "as-icp", "--particles", 4, "--iterations", 10,
+              "-o", tmp_path / "g.json", "--json")  # fmt: skip
+    assert out.returncode in (0, 3), out.stderr
+    d = json.loads(out.stdout)
+    assert d["format"] == "steingrasp.grasps/1" and d["output"] == str(tmp_path / "g.json")
+
+
+def test_evaluate_quiet_prints_nothing(tmp_path):
+    pytest.importorskip("mujoco")
+    plan = cli("plan", CLOUD, "--method", "as-icp", "--particles", 4, "--iterations", 10,
+               "--top", 1, "-o", tmp_path / "g.json", "-q")  # fmt: skip
+    assert plan.returncode in (0, 3), plan.stderr
+    out = cli("evaluate", "--grasps", tmp_path / "g.json", "--scene", CLOUD.parent, "-q",
+              "-o", tmp_path / "o.json")  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == ""
+    assert len(json.loads((tmp_path / "o.json").read_text())["outcomes"]) == 1

@@ -10,6 +10,23 @@ import argparse
 import sys
 from pathlib import Path
 
+#: Exit codes of every command (also in ``steingrasp --help`` and the README).
+EXIT_OK = 0
+#: Bad input (a malformed cloud, a missing file, a bad argument value) or a failed run.
+EXIT_ERROR = 1
+#: A usage error: an unknown option or a missing argument (argparse's own code).
+EXIT_USAGE = 2
+#: ``plan``: no grasp passed the strict collision check (with ``--strict`` nothing is written).
+EXIT_NO_FREE_GRASP = 3
+#: Interrupted (Ctrl-C).
+EXIT_INTERRUPTED = 130
+EXIT_CODES = f"""exit codes:
+  {EXIT_OK}    success
+  {EXIT_ERROR}    bad input (malformed or missing file, bad value) or a failed run
+  {EXIT_USAGE}    usage error (unknown option, missing argument)
+  {EXIT_NO_FREE_GRASP}    plan: no grasp passed the strict collision check
+  {EXIT_INTERRUPTED}  interrupted"""
+
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     import numpy as np
@@ -32,7 +49,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             table_z = scene["table_z"]
         if viewpoint is None and not args.no_occlusion:
             viewpoint = scene["camera"]
-        if not args.quiet:
+        if not (args.quiet or args.json):
             print(f"using the table height and camera position of {view_file}")
     if args.no_occlusion:
         viewpoint = None
@@ -47,7 +64,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         max_points=args.max_points,
         viewpoint=viewpoint,
         threads=args.threads,
-        progress=not args.quiet,
+        progress=not (args.quiet or args.json),
         **({"model": args.model} if args.method != "as-icp" and args.model else {}),
     )
     grasps.meta["cloud_file"] = str(args.cloud)
@@ -56,13 +73,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if free == 0:
             print("steingrasp: no grasp passed the strict collision check; nothing written "
                   "(drop --strict to get the best flagged grasps)", file=sys.stderr)  # fmt: skip
-            return 3
+            return EXIT_NO_FREE_GRASP
         grasps = grasps[np.flatnonzero(grasps.collision_free)]
     kept = grasps.top(args.top) if args.top else grasps
     from .formats import save_grasps
 
     save_grasps(kept, args.output, args.format, args.frame)
-    if not args.quiet:
+    if args.json:  # the result for scripts, on stdout; nothing else is printed there
+        import json
+
+        print(json.dumps({**kept.to_dict(), "output": str(args.output)}))
+    if not (args.quiet or args.json):
         print(
             f"planned {len(grasps)} grasps ({free} collision-free) on "
             f"{grasps.meta['points_used']} points in "
@@ -91,12 +112,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             top=min(5, len(kept)),
             table_z=table,
         )
-        if not args.quiet:
+        if not (args.quiet or args.json):
             print(f"wrote {path}")
     if free == 0:
         print("warning: no collision-free grasp was found", file=sys.stderr)
-        return 3
-    return 0
+        return EXIT_NO_FREE_GRASP
+    return EXIT_OK
 
 
 def _read_scene(path: Path) -> dict:
@@ -143,37 +164,38 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         grasps = grasps.top(args.top)
     outcomes = sim.evaluate(args.scene, grasps, workers=args.workers, progress=not args.quiet)
 
+    from .io import atomic_write
+
     def mm(x: float) -> str:
         return f"{x * 1000:.1f} mm" if x == x else "–"  # NaN: the trial ended before
 
-    print(f"{'#':>3s}  {'width':>8s}  {'reason':20s}  {'inside at grasp':>15s}  "
-          f"{'finger gap':>10s}  {'lift':>8s}")  # fmt: skip
+    say = (lambda *a: None) if args.quiet or args.json else print
+    say(f"{'#':>3s}  {'width':>8s}  {'reason':20s}  {'inside at grasp':>15s}  "
+        f"{'finger gap':>10s}  {'lift':>8s}")  # fmt: skip
     for i, o in enumerate(outcomes):
         inside = mm(o.grasp_penetration) + (f" ({o.penetrated})" if o.penetrated else "")
-        print(
+        say(
             f"{i + 1:3d}  {mm(grasps.widths[i]):>8s}  {o.reason:20s}  {inside:>15s}  "
             f"{mm(o.finger_gap):>10s}  {mm(o.lift_height):>8s}"
         )
     wins = sum(o.success for o in outcomes)
-    print(f"{wins} of {len(outcomes)} grasps held the object")
+    say(f"{wins} of {len(outcomes)} grasps held the object")
+    result = {
+        "grasps": str(args.grasps),
+        "scene": str(args.scene),
+        "outcomes": [o.to_dict() for o in outcomes],
+    }
     if args.output:
-        Path(args.output).write_text(
-            json.dumps(
-                {
-                    "grasps": str(args.grasps),
-                    "scene": str(args.scene),
-                    "outcomes": [o.to_dict() for o in outcomes],
-                },
-                indent=2,
-            )
-        )
-        print(f"wrote {args.output}")
+        atomic_write(args.output, json.dumps(result, indent=2) + "\n")
+        say(f"wrote {args.output}")
     if args.render:
         from .sim.render import render_trial
 
         outcome = render_trial(args.scene, grasps.poses[0], float(grasps.widths[0]), args.render)
-        print(f"wrote {args.render} (grasp 1: {outcome.reason})")
-    return 0
+        say(f"wrote {args.render} (grasp 1: {outcome.reason})")
+    if args.json:
+        print(json.dumps(result))
+    return EXIT_OK
 
 
 #: Names ``--objects`` accepts besides object ids (see :func:`_object_ids`).
@@ -435,6 +457,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="steingrasp",
         description="Grasp planning from a single partial point cloud (Stein ICP).",
+        epilog=EXIT_CODES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     p.add_argument("--version", action="version", version=f"steingrasp {_version()}")
@@ -505,7 +529,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="voxel-downsample larger clouds to at most this many points",
     )
     pl.add_argument("--threads", type=int, default=None, help="worker threads (default: all)")
-    pl.add_argument("-q", "--quiet", action="store_true")
+    pl.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    pl.add_argument(
+        "--json", action="store_true",
+        help="print the written grasps as one JSON object on stdout (for scripts)",
+    )  # fmt: skip
     pl.set_defaults(func=_cmd_plan)
 
     vw = sub.add_parser("views", help="render the 8 partial views of a mesh on a table")
@@ -527,7 +555,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--workers", type=int, default=1, help="parallel processes")
     ev.add_argument("-o", "--output", help="write the outcomes as JSON")
     ev.add_argument("--render", metavar="PNG", help="contact sheet of the first grasp's trial")
-    ev.add_argument("-q", "--quiet", action="store_true")
+    ev.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    ev.add_argument("--json", action="store_true", help="print the outcomes as JSON on stdout")
     ev.set_defaults(func=_cmd_evaluate)
 
     data = sub.add_parser("data", help="grasp datasets")
@@ -545,7 +574,10 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     gen.add_argument("--views-per-object", type=int, default=1, help="random views per object")
     gen.add_argument("--view-seed", type=int, default=0, help="seed of the random views")
-    gen.add_argument("--out", type=Path, default=Path("data/frozen_train"), help="dataset folder")
+    gen.add_argument(
+        "-o", "--output", "--out", dest="out", type=Path, default=Path("data/frozen_train"),
+        help="dataset folder (default: data/frozen_train)",
+    )  # fmt: skip
     gen.add_argument("--workers", type=int, default=1, help="parallel groups (local executor)")
     gen.add_argument("--executor", choices=("local", "ray"), default="local")
     gen.add_argument("--particles", type=int, default=32, help="particles per preshape")
@@ -573,7 +605,10 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"train only on these objects' shards: {OBJECT_SETS} or object ids "
         "(default: train, the frozen split's training objects)",
     )  # fmt: skip
-    tr.add_argument("--out", type=Path, default=Path("out/model.safetensors"))
+    tr.add_argument(
+        "-o", "--output", "--out", dest="out", type=Path, default=Path("out/model.safetensors"),
+        help="weights to write, .safetensors (default: out/model.safetensors)",
+    )  # fmt: skip
     tr.add_argument(
         "--variant", choices=VARIANTS, default="group",
         help="training pairs (steingrasp.ebm.pairs; default: group)",
@@ -618,7 +653,10 @@ def build_parser() -> argparse.ArgumentParser:
     xr.add_argument("--executor", choices=("local", "ray"), default="local")
     xr.add_argument("--limit", type=int, default=0, help="only the first N groups (0: all)")
     xr.add_argument("--quick", action="store_true", help="a small run for CI")
-    xr.add_argument("--out", type=Path, default=Path("runs/experiment"))
+    xr.add_argument(
+        "-o", "--output", "--out", dest="out", type=Path, default=Path("runs/experiment"),
+        help="run folder (resumable; default: runs/experiment)",
+    )  # fmt: skip
     xr.add_argument("-q", "--quiet", action="store_true")
     xr.set_defaults(func=_cmd_experiment_run)
     xp = xsub.add_parser("report", help="rebuild the report of a run folder")
@@ -642,7 +680,7 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except KeyboardInterrupt:
         print("steingrasp: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except Exception as e:  # one clear line for the user; --debug shows the rest
         if args.debug:
             raise
@@ -650,11 +688,11 @@ def main(argv: list[str] | None = None) -> int:
 
         if missing_extra(e):
             print(f"steingrasp: {install_hint(e)}", file=sys.stderr)
-            return 2
+            return EXIT_ERROR
         kind = "error" if isinstance(e, (ValueError, OSError)) else type(e).__name__
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         print(f"steingrasp: {kind}: {msg}", file=sys.stderr)
-        return 2
+        return EXIT_ERROR
 
 
 if __name__ == "__main__":
