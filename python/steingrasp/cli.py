@@ -28,21 +28,55 @@ EXIT_CODES = f"""exit codes:
   {EXIT_INTERRUPTED}  interrupted"""
 
 
+def _camera_input(args: argparse.Namespace):
+    """``(world cloud (n, 3), viewpoint or None)`` from a cloud file or a depth image, moved
+    from the camera frame by ``--camera-pose`` when given (steingrasp.camera_input)."""
+    from .camera_input import (
+        DEFAULT_DEPTH_SCALE,
+        camera_to_world,
+        cloud_from_depth,
+        load_depth,
+        load_mask,
+        read_pose,
+    )
+    from .io import load_cloud
+
+    if (args.cloud is None) == (args.depth is None):
+        raise ValueError("give either a cloud file or --depth (a depth image), not both")
+    if args.depth is not None:
+        if args.intrinsics is None or args.camera_pose is None:
+            raise ValueError("--depth needs --intrinsics fx fy cx cy and --camera-pose")
+        scale = args.depth_scale or DEFAULT_DEPTH_SCALE.get(Path(args.depth).suffix, 1.0)
+        mask = load_mask(args.mask) if args.mask else None
+        cloud = cloud_from_depth(load_depth(args.depth), args.intrinsics, scale, mask)
+        if len(cloud) == 0:
+            raise ValueError(f"{args.depth}: no valid depth inside the mask")
+    else:
+        cloud = load_cloud(args.cloud)
+    if args.camera_pose is None:
+        return cloud, None
+    spec = args.camera_pose
+    if "," in spec and not Path(spec).is_file():
+        spec = [float(v) for v in spec.split(",")]
+    pose = read_pose(spec)
+    return camera_to_world(cloud, pose), pose[:3, 3].tolist()
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .grippers import load_description
-    from .io import load_cloud
     from .planning import DEFAULT_METHOD, METHODS, plan
 
     args.method = args.method or DEFAULT_METHOD
     if args.method not in METHODS:
         raise ValueError(f"unknown method {args.method!r}; available: {', '.join(METHODS)}")
 
-    cloud = load_cloud(args.cloud)
-    viewpoint, table_z = args.viewpoint, args.table_z
-    view_file = Path(args.cloud).with_name("view.json")
-    if view_file.is_file():
+    cloud, viewpoint = _camera_input(args)
+    viewpoint = args.viewpoint if args.viewpoint is not None else viewpoint
+    table_z = args.table_z
+    view_file = Path(args.cloud).with_name("view.json") if args.cloud else Path("")
+    if args.camera_pose is None and view_file.is_file():
         # A cloud written by `steingrasp views` sits beside its scene description.
         scene = _read_scene(view_file)
         if table_z is None:
@@ -67,7 +101,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         progress=not (args.quiet or args.json),
         **({"model": args.model} if args.method != "as-icp" and args.model else {}),
     )
-    grasps.meta["cloud_file"] = str(args.cloud)
+    grasps.meta["cloud_file"] = str(args.cloud or args.depth)
     free = int(grasps.collision_free.sum())
     if args.strict:
         if free == 0:
@@ -465,7 +499,28 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     pl = sub.add_parser("plan", help="plan grasps on a point-cloud file")
-    pl.add_argument("cloud", help="point cloud: .ply, .pcd, .npy, .npz, .xyz or .txt (metres)")
+    pl.add_argument(
+        "cloud", nargs="?", default=None,
+        help="point cloud: .ply, .pcd, .npy, .npz, .xyz or .txt (metres); in the world frame "
+        "(+z up), or in the camera frame with --camera-pose",
+    )  # fmt: skip
+    pl.add_argument(
+        "--camera-pose", metavar="POSE", default=None,
+        help="the camera's 4x4 pose in the world (camera to world, OpenCV axes): a file (.npy, "
+        ".json, or text with 16 numbers) or 16 comma-separated numbers, row-major; the cloud "
+        "is then in the camera frame, and the camera is the viewpoint",
+    )  # fmt: skip
+    pl.add_argument("--depth", default=None, help="a depth image (.png in mm, .npy in m) instead "
+                    "of a cloud; needs --intrinsics and --camera-pose")  # fmt: skip
+    pl.add_argument("--intrinsics", nargs=4, type=float, metavar=("FX", "FY", "CX", "CY"),
+                    default=None, help="pinhole intrinsics of --depth, pixels")  # fmt: skip
+    pl.add_argument("--depth-scale", type=float, default=None,
+                    help="metres per depth unit (default: 0.001 for .png, 1 for .npy)")  # fmt: skip
+    pl.add_argument(
+        "--mask",
+        default=None,
+        help="segmentation mask of --depth (.png or .npy, non-zero = the object)",
+    )
     pl.add_argument("-o", "--output", default="grasps.json", help="grasp file to write")
     pl.add_argument(
         "--format", choices=("json", "graspnet", "posearray", "poses"), default="json",
