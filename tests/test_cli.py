@@ -286,3 +286,29 @@ def test_evaluate_quiet_prints_nothing(tmp_path):
     assert out.returncode == 0, out.stderr
     assert out.stdout == ""
     assert len(json.loads((tmp_path / "o.json").read_text())["outcomes"]) == 1
+
+
+def test_several_clouds_plan_into_a_folder(tmp_path):
+    other = example_cloud("006_mustard_bottle", "yaw000_h0.70")
+    out = cli("plan", CLOUD, other, "-o", tmp_path / "batch", "--method", "as-icp",
+              "--particles", 4, "--iterations", 10, "-q")  # fmt: skip
+    assert out.returncode in (0, 3), out.stderr
+    names = sorted(p.name for p in (tmp_path / "batch").iterdir())
+    assert names == ["yaw000_h0.70__cloud.json", "yaw090_h0.70__cloud.json"]  # stems repeat
+    d = json.loads((tmp_path / "batch" / "yaw000_h0.70__cloud.json").read_text())
+    assert d["meta"]["cloud_file"] == str(other)
+    folder = cli("plan", CLOUD.parent, "-o", tmp_path / "one.json", "--method", "as-icp",
+                 "--particles", 4, "--iterations", 10, "-q")  # fmt: skip
+    assert folder.returncode in (0, 3) and (tmp_path / "one.json").is_file()  # one cloud in it
+    bad = cli("plan", CLOUD, other, "-o", tmp_path / "x.json", "-q")
+    assert bad.returncode == 1 and "folder" in bad.stderr
+
+
+def test_plan_many_takes_a_list():
+    import steingrasp
+
+    clouds = [load_cloud(CLOUD), load_cloud(example_cloud("006_mustard_bottle", "yaw000_h0.70"))]
+    many = steingrasp.plan_many(clouds, method="as-icp", particles=4, iterations=10)
+    assert len(many) == 2
+    one = steingrasp.plan(clouds[1], method="as-icp", particles=4, iterations=10)
+    np.testing.assert_array_equal(many[1].poses, one.poses)

@@ -63,14 +63,78 @@ def _camera_input(args: argparse.Namespace):
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from .grippers import load_description
-    from .planning import DEFAULT_METHOD, METHODS, plan
+    from .planning import DEFAULT_METHOD, METHODS
 
     args.method = args.method or DEFAULT_METHOD
     if args.method not in METHODS:
         raise ValueError(f"unknown method {args.method!r}; available: {', '.join(METHODS)}")
+    clouds = _cloud_files(args.cloud)
+    if len(clouds) <= 1:
+        args.cloud = clouds[0] if clouds else None
+        return _plan_one(args, args.output)
+    return _plan_batch(args, clouds)
+
+
+def _cloud_files(specs) -> list[str]:
+    """The cloud files named by ``specs`` (files, and folders' supported cloud files, sorted)."""
+    from .io import SUPPORTED_CLOUD_EXTENSIONS
+
+    out = []
+    for spec in specs or []:
+        p = Path(spec)
+        if p.is_dir():
+            found = sorted(str(f) for f in p.iterdir() if f.suffix in SUPPORTED_CLOUD_EXTENSIONS)
+            if not found:
+                raise ValueError(f"{p}: no cloud files ({', '.join(SUPPORTED_CLOUD_EXTENSIONS)})")
+            out += found
+        else:
+            out.append(str(p))
+    return out
+
+
+def _plan_batch(args: argparse.Namespace, clouds: list[str]) -> int:
+    """Plans every cloud into ``<output>/<stem>.<ext>``; the models load once (per process)."""
+    from tqdm import tqdm
+
+    if args.depth or args.camera_pose or args.render or args.json:
+        raise ValueError("several clouds take neither --depth, --camera-pose, --render nor --json")
+    out = Path("grasps" if args.output == "grasps.json" else args.output)
+    if out.suffix:
+        raise ValueError(f"with several clouds, -o names a folder, got {out}")
+    out.mkdir(parents=True, exist_ok=True)
+    ext = "npy" if args.format in ("graspnet", "poses") else "json"
+    quiet, codes = args.quiet, {}
+    args.quiet = True
+    bar = tqdm(clouds, desc="plan", unit="cloud", disable=quiet)
+    for cloud, name in zip(bar, _output_names(clouds), strict=True):
+        args.cloud = cloud
+        codes[cloud] = _plan_one(args, out / f"{name}.{ext}")
+    bar.close()
+    failed = [c for c, code in codes.items() if code != EXIT_OK]
+    if not quiet:
+        names = ", ".join(Path(c).name for c in failed)
+        print(f"planned {len(clouds)} clouds into {out}/; {len(failed)} without a "
+              f"collision-free grasp" + (f": {names}" if failed else ""))  # fmt: skip
+    return EXIT_NO_FREE_GRASP if failed else EXIT_OK
+
+
+def _output_names(clouds: list[str]) -> list[str]:
+    """One output name per cloud: its stem, or ``<folder>__<stem>`` where stems repeat (the
+    bundled views are all ``cloud.ply``), numbered if that still repeats."""
+    stems = [Path(c).stem for c in clouds]
+    names = [
+        s if stems.count(s) == 1 else f"{Path(c).parent.name}__{s}"
+        for c, s in zip(clouds, stems, strict=True)
+    ]
+    return [n if names.count(n) == 1 else f"{n}__{i}" for i, n in enumerate(names)]
+
+
+def _plan_one(args: argparse.Namespace, output) -> int:
+    """Plans one cloud (or depth image) into ``output``; prints unless quiet."""
+    import numpy as np
+
+    from .grippers import load_description
+    from .planning import plan
 
     cloud, viewpoint = _camera_input(args)
     viewpoint = args.viewpoint if args.viewpoint is not None else viewpoint
@@ -112,16 +176,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     kept = grasps.top(args.top) if args.top else grasps
     from .formats import save_grasps
 
-    save_grasps(kept, args.output, args.format, args.frame)
+    save_grasps(kept, output, args.format, args.frame)
     if args.json:  # the result for scripts, on stdout; nothing else is printed there
         import json
 
-        print(json.dumps({**kept.to_dict(), "output": str(args.output)}))
+        print(json.dumps({**kept.to_dict(), "output": str(output)}))
     if not (args.quiet or args.json):
         print(
             f"planned {len(grasps)} grasps ({free} collision-free) on "
             f"{grasps.meta['points_used']} points in "
-            f"{grasps.timing_s['total_s']:.2f} s; wrote the best {len(kept)} to {args.output}"
+            f"{grasps.timing_s['total_s']:.2f} s; wrote the best {len(kept)} to {output}"
         )
         parts = ", ".join(
             f"{k[:-2]} {v:.2f} s" for k, v in grasps.timing_s.items() if k != "total_s"
@@ -149,7 +213,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if not (args.quiet or args.json):
             print(f"wrote {path}")
     if free == 0:
-        print("warning: no collision-free grasp was found", file=sys.stderr)
+        print(f"warning: no collision-free grasp was found ({args.cloud or args.depth})",
+              file=sys.stderr)  # fmt: skip
         return EXIT_NO_FREE_GRASP
     return EXIT_OK
 
@@ -500,9 +565,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plan", help="plan grasps on a point-cloud file")
     pl.add_argument(
-        "cloud", nargs="?", default=None,
+        "cloud", nargs="*", default=None,
         help="point cloud: .ply, .pcd, .npy, .npz, .xyz or .txt (metres); in the world frame "
-        "(+z up), or in the camera frame with --camera-pose",
+        "(+z up), or in the camera frame with --camera-pose. Several clouds or a folder plan "
+        "one after another into the folder -o (default grasps/), one file per cloud",
     )  # fmt: skip
     pl.add_argument(
         "--camera-pose", metavar="POSE", default=None,

@@ -291,6 +291,37 @@ def plan(
     return grasps if top is None else grasps.top(int(top))
 
 
+def plan_many(clouds, progress: bool = False, viewpoints=None, **kwargs) -> list[GraspSet]:
+    """Plans every cloud of a list with the same arguments (:func:`plan`'s); the models load
+    once per process.
+
+    Parameters
+    ----------
+    clouds : list of (n, 3) arrays or paths
+        World frame, metres, as for :func:`plan`.
+    progress : bool
+        A progress bar over the clouds.
+    viewpoints : list of (3,) or None, optional
+        One camera position per cloud (``viewpoint`` of :func:`plan`).
+    **kwargs
+        Every other argument of :func:`plan`.
+
+    Returns
+    -------
+    list of GraspSet, in the order of ``clouds``
+    """
+    clouds = list(clouds)
+    if viewpoints is not None and len(viewpoints) != len(clouds):
+        raise ValueError(f"{len(viewpoints)} viewpoints for {len(clouds)} clouds")
+    from tqdm import tqdm
+
+    out = []
+    for i, cloud in enumerate(tqdm(clouds, desc="plan", unit="cloud", disable=not progress)):
+        vp = None if viewpoints is None else viewpoints[i]
+        out.append(plan(cloud, viewpoint=vp, **kwargs) if vp is not None else plan(cloud, **kwargs))
+    return out
+
+
 def estimate_center(points: np.ndarray, viewpoint) -> np.ndarray:
     """The object's centre estimated from one view: the centroid moved away from the camera.
 
