@@ -66,6 +66,38 @@ def read_config(model: str | Path) -> tuple[Path, dict]:
     return weights, config
 
 
+def checked_cloud(cloud):
+    """An object cloud as float32 ``(n, 3)``; ValueError unless finite and non-empty (both
+    inference paths take the same input)."""
+    import numpy as np
+
+    pts = np.asarray(cloud, dtype=np.float32)
+    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0 or not np.isfinite(pts).all():
+        raise ValueError(f"cloud must be a finite non-empty (n, 3) array, got {pts.shape}")
+    return pts
+
+
+def checked_poses(poses, widths, model_widths):
+    """``(tq (m, 7) float64, preshape index (m,))`` of poses ``(t, q)`` and their openings
+    (default: the widest preshape), the index being the nearest of ``model_widths``;
+    ValueError on a malformed array."""
+    import numpy as np
+
+    tq = np.asarray(poses, dtype=np.float64)
+    if tq.ndim != 2 or tq.shape[1] != 7 or not np.isfinite(tq).all():
+        raise ValueError(f"poses must be a finite (m, 7) array of (t, q), got {tq.shape}")
+    w = np.full(len(tq), np.max(model_widths)) if widths is None else widths
+    return tq, nearest_preshape(w, model_widths)
+
+
+def nearest_preshape(widths, model_widths):
+    """Index ``(m,)`` of the preshape of ``model_widths`` nearest to each opening."""
+    import numpy as np
+
+    w = np.asarray(widths, dtype=float).reshape(-1, 1)
+    return np.abs(w - np.asarray(model_widths, dtype=float)[None, :]).argmin(axis=1)
+
+
 def object_subset(cloud, count: int = OBJECT_POINTS, seed: int = 0):
     """A seeded subset of ``count`` points of a cloud ``(n, 3)`` (with repeats if n < count),
     float32."""
@@ -83,6 +115,9 @@ __all__ = [
     "MODEL_FORMAT",
     "OBJECT_POINTS",
     "check_weights_path",
+    "checked_cloud",
+    "checked_poses",
+    "nearest_preshape",
     "model_paths",
     "object_subset",
     "read_config",

@@ -14,7 +14,14 @@ from pathlib import Path
 import numpy as np
 
 from .. import _core
-from .files import OBJECT_POINTS, object_subset, read_config
+from .files import (
+    OBJECT_POINTS,
+    checked_cloud,
+    checked_poses,
+    nearest_preshape,
+    object_subset,
+    read_config,
+)
 
 
 class CoreEBM:
@@ -34,15 +41,12 @@ class CoreEBM:
 
     def preshape_of(self, widths) -> np.ndarray:
         """Index of the preshape nearest to each opening ``(m,)``."""
-        w = np.asarray(widths, dtype=float).reshape(-1, 1)
-        return np.abs(w - self.widths[None, :]).argmin(axis=1)
+        return nearest_preshape(widths, self.widths)
 
     def object_features(self, cloud) -> tuple[np.ndarray, np.ndarray]:
         """``(feature (F,), centroid (3,))`` of an object cloud ``(n, 3)``, world frame; compute
         once per plan. The subset and the float32 centroid are those of the torch model."""
-        pts = np.asarray(cloud, dtype=np.float32)
-        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0 or not np.isfinite(pts).all():
-            raise ValueError(f"cloud must be a finite non-empty (n, 3) array, got {pts.shape}")
+        pts = checked_cloud(cloud)
         centroid = pts.mean(axis=0).astype(np.float64)
         sub = object_subset(pts, self.config.get("object_points", OBJECT_POINTS))
         feat = self._ebm.object_features(sub.astype(np.float64), centroid.tolist())
@@ -70,14 +74,9 @@ class CoreEBM:
         -------
         (m,) float64, or ((m,) float64, (m, 7) float64) with ``grad``
         """
-        tq = np.asarray(poses, dtype=np.float64)
-        if tq.ndim != 2 or tq.shape[1] != 7 or not np.isfinite(tq).all():
-            raise ValueError(f"poses must be a finite (m, 7) array of (t, q), got {tq.shape}")
-        if widths is None:
-            widths = np.full(len(tq), self.widths.max())
-        pre = self.preshape_of(widths).tolist()
+        tq, pre = checked_poses(poses, widths, self.widths)
         feat, centroid = features if features is not None else self.object_features(cloud)
-        return self._ebm.energy(feat, list(map(float, centroid)), tq, pre, grad, threads)
+        return self._ebm.energy(feat, list(map(float, centroid)), tq, pre.tolist(), grad, threads)
 
 
 __all__ = ["CoreEBM"]

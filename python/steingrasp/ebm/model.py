@@ -11,7 +11,15 @@ import numpy as np
 import torch
 from torch import nn
 
-from .files import FEATURE, GRIPPER_POINTS, OBJECT_POINTS, object_subset
+from .files import (
+    FEATURE,
+    GRIPPER_POINTS,
+    OBJECT_POINTS,
+    checked_cloud,
+    checked_poses,
+    nearest_preshape,
+    object_subset,
+)
 
 
 class PointNetEncoder(nn.Module):
@@ -109,15 +117,12 @@ class GraspEBM:
 
     def preshape_of(self, widths) -> np.ndarray:
         """Index of the preshape nearest to each opening ``(m,)``."""
-        w = np.asarray(widths, dtype=float).reshape(-1, 1)
-        return np.abs(w - self.widths[None, :]).argmin(axis=1)
+        return nearest_preshape(widths, self.widths)
 
     def object_features(self, cloud) -> tuple[torch.Tensor, torch.Tensor]:
         """``(feature (1, FEATURE), centroid (3,))`` of an object cloud ``(n, 3)``, world frame;
         compute once per plan."""
-        pts = np.asarray(cloud, dtype=np.float32)
-        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0 or not np.isfinite(pts).all():
-            raise ValueError(f"cloud must be a finite non-empty (n, 3) array, got {pts.shape}")
+        pts = checked_cloud(cloud)
         centroid = torch.as_tensor(pts.mean(axis=0), dtype=self.dtype)
         sub = object_subset(pts, self.config.get("object_points", OBJECT_POINTS))
         sub = torch.as_tensor(sub, dtype=self.dtype)
@@ -153,12 +158,7 @@ class GraspEBM:
         -------
         (m,) float64, or ((m,) float64, (m, 7) float64) with ``grad``
         """
-        tq = np.asarray(poses, dtype=np.float64)
-        if tq.ndim != 2 or tq.shape[1] != 7 or not np.isfinite(tq).all():
-            raise ValueError(f"poses must be a finite (m, 7) array of (t, q), got {tq.shape}")
-        if widths is None:
-            widths = np.full(len(tq), self.widths.max())
-        pre = self.preshape_of(widths)
+        tq, pre = checked_poses(poses, widths, self.widths)
         feat, centroid = features if features is not None else self.object_features(cloud)
         x = torch.as_tensor(tq, dtype=self.dtype).requires_grad_(grad)
         with torch.set_grad_enabled(grad):
