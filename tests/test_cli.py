@@ -312,3 +312,23 @@ def test_plan_many_takes_a_list():
     assert len(many) == 2
     one = steingrasp.plan(clouds[1], method="as-icp", particles=4, iterations=10)
     np.testing.assert_array_equal(many[1].poses, one.poses)
+
+
+def test_every_option_has_help_with_its_default():
+    import argparse
+
+    from steingrasp.cli import build_parser
+
+    def walk(parser):
+        for a in parser._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for sub in a.choices.values():
+                    yield from walk(sub)
+            elif not isinstance(a, (argparse._HelpAction, argparse._VersionAction)):
+                yield a
+
+    for a in walk(build_parser()):
+        assert a.help, a.option_strings or a.dest
+        hidden = any(a.default is v for v in (None, False, argparse.SUPPRESS))
+        if a.option_strings and not hidden:
+            assert "default" in a.help, a.option_strings

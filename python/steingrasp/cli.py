@@ -791,7 +791,47 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     xp.add_argument("--methods", default=None, help="a split run's report of these methods only")
     xp.set_defaults(func=_cmd_experiment_report)
+    _complete_help(p)
     return p
+
+
+#: Help of the options that are self-explanatory by name but still deserve a line.
+_HELP = {
+    "--seed": "seed of every random draw",
+    "--table-z": "height of the table plane, m",
+    "--executor": "where the tasks run: a local process pool or Ray",
+    "--iterations": "SVGD iterations",
+    "--particles": "particles per preshape",
+    "--quiet": "print nothing but errors",
+    "--epochs": "training epochs",
+    "--batch": "pairs per batch",
+    "--lr": "Adam learning rate",
+    "--weight-decay": "Adam weight decay",
+    "--gripper": "gripper name or gripper.json",
+    "--resolution": "grid points per axis",
+    "--seeds": "plans per group (the naive grasp runs once)",
+    "--output": "file or folder to write",
+    "run": "an experiment run folder",
+}
+
+
+def _complete_help(parser: argparse.ArgumentParser) -> None:
+    """Every option gets a help line, and its default is shown where the help does not say it."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _complete_help(sub)
+            continue
+        if isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
+            continue
+        names = [*action.option_strings, action.dest]
+        if not action.help:
+            action.help = next((_HELP[n] for n in names if n in _HELP), None)
+        # `is`, not `in`: a default of 0 equals False but is worth showing.
+        hidden = any(action.default is v for v in (None, False, argparse.SUPPRESS))
+        shown = not hidden and action.option_strings
+        if action.help and shown and "default" not in action.help:
+            action.help += " (default: %(default)s)"
 
 
 def main(argv: list[str] | None = None) -> int:
