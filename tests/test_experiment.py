@@ -147,5 +147,5 @@ def test_a_failing_task_is_recorded_and_the_others_finish(workers):
 
 
 def test_report_of_an_empty_folder_is_a_clear_error(tmp_path, capsys):
-    assert main(["experiment", "report", str(tmp_path)]) == 2
+    assert main(["experiment", "report", str(tmp_path)]) == 1  # bad input (usage errors are 2)
     assert "no experiment shards" in capsys.readouterr().err
