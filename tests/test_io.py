@@ -300,12 +300,47 @@ def test_truncated_pcd_header(tmp_path, cloud):
     assert_load_error(path, "DATA")
 
 
-def test_pcd_binary_compressed_not_supported(tmp_path):
+def _write_compressed_pcd(path, columns: dict) -> None:
+    """Write ``DATA binary_compressed`` with pypcd4, the library the reader delegates to."""
+    from pypcd4 import Encoding, PointCloud
+
+    names = tuple(columns)
+    data = np.column_stack([np.asarray(v, dtype=np.float32) for v in columns.values()])
+    cloud = PointCloud.from_points(data, names, tuple(np.float32 for _ in names))
+    cloud.save(path, encoding=Encoding.BINARY_COMPRESSED)
+
+
+def test_pcd_binary_compressed_written_by_pypcd4(tmp_path, cloud):
     path = tmp_path / "c.pcd"
-    header = _pcd_header(["x", "y", "z"], [4] * 3, ["F"] * 3, [1] * 3, 2, 1, "binary_compressed")
-    path.write_bytes(header + b"\x08\x00\x00\x00\x18\x00\x00\x00garbage!")
-    err = assert_load_error(path, "binary_compressed", "not supported", "convert")
-    assert "pcl_convert_pcd_ascii_binary" in str(err)
+    xyz = cloud.astype(np.float32)
+    with_holes = xyz.copy()
+    with_holes[::7] = np.nan  # organized clouds mark missing pixels with NaN
+    intensity = np.arange(len(xyz), dtype=np.float32)
+    _write_compressed_pcd(path, {"x": with_holes[:, 0], "intensity": intensity,
+                                 "y": with_holes[:, 1], "z": with_holes[:, 2]})  # fmt: skip
+    assert b"DATA binary_compressed" in path.read_bytes()[:400]
+    loaded = load_cloud(path)
+    keep = ~np.isnan(with_holes).any(axis=1)
+    np.testing.assert_array_equal(loaded, xyz[keep].astype(np.float64))
+
+
+def test_pcd_binary_compressed_corrupted(tmp_path, cloud):
+    path = tmp_path / "c.pcd"
+    xyz = np.round(np.tile(cloud, (4, 1)), 2)  # pypcd4 writes binary when LZF cannot shrink it
+    _write_compressed_pcd(path, {"x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2]})
+    good = path.read_bytes()
+    start = good.index(b"binary_compressed\n") + len(b"binary_compressed\n")
+    body = bytearray(good[start:])
+    body[8:] = bytes(len(body) - 8)  # the LZF stream is zeros: undecodable
+    path.write_bytes(good[:start] + bytes(body))
+    assert_load_error(path, "binary_compressed", "corrupted")
+    path.write_bytes(good[:-20])
+    assert_load_error(path, "binary_compressed", "truncated")
+    lying = (
+        good[:start] + good[start : start + 4] + (10**9).to_bytes(4, "little") + good[start + 8 :]
+    )
+    path.write_bytes(lying)
+    assert_load_error(path, "uncompressed", "expected")
 
 
 def test_pcd_without_z_field(tmp_path):

@@ -1,8 +1,8 @@
 """The wheel stands alone: built, installed into a fresh venv without torch or MuJoCo, it plans
 from a ``.ply`` outside the checkout with the default method and draws the picture.
 
-Slow (it builds the wheel and installs numpy, matplotlib, tqdm and plyfile into a new venv from
-pip's cache or PyPI): ``python -m pytest -m slow tests/test_wheel.py``. CI runs it
+Slow (it builds the wheel and installs numpy, matplotlib, tqdm, plyfile and pypcd4 into a new
+venv from pip's cache or PyPI): ``python -m pytest -m slow tests/test_wheel.py``. CI runs it
 (``scripts/test.sh``).
 """
 

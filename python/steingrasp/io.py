@@ -111,10 +111,10 @@ def load_cloud(path) -> np.ndarray:
     """Load a point cloud from a file, dispatching on the (case-insensitive) extension.
 
     Supported: ``.ply`` (ascii and binary, vertex x/y/z of any numeric type), ``.pcd``
-    (DATA ascii or binary; rows with NaN coordinates, used by organized clouds for missing
-    points, are dropped), ``.npy`` (an ``(n, 3)`` array), ``.npz`` (key ``points``, or the only
-    array), ``.xyz`` / ``.txt`` (whitespace- or comma-separated, first three columns, ``#``
-    comments).
+    (DATA ascii, binary or binary_compressed; rows with NaN coordinates, used by organized
+    clouds for missing points, are dropped), ``.npy`` (an ``(n, 3)`` array), ``.npz`` (key
+    ``points``, or the only array), ``.xyz`` / ``.txt`` (whitespace- or comma-separated, first
+    three columns, ``#`` comments).
 
     Parameters
     ----------
@@ -218,14 +218,11 @@ def _read_pcd(path: Path) -> np.ndarray:
     elif data_kind == "binary":
         table = _parse_pcd_binary(body, dtype, npoints)
     elif data_kind == "binary_compressed":
-        raise ValueError(
-            "PCD 'DATA binary_compressed' is not supported; convert the file to binary or "
-            "ascii first, e.g. `pcl_convert_pcd_ascii_binary in.pcd out.pcd 1` (PCL) or "
-            "open3d.io.write_point_cloud('out.pcd', open3d.io.read_point_cloud('in.pcd'), "
-            "compressed=False)"
-        )
+        table = _parse_pcd_compressed(path, body, dtype, npoints)
     else:
-        raise ValueError(f"unknown PCD DATA type '{data_kind}' (expected ascii or binary)")
+        raise ValueError(
+            f"unknown PCD DATA type '{data_kind}' (expected ascii, binary or binary_compressed)"
+        )
     xyz = np.column_stack([table[fields.index(c)].astype(np.float64) for c in "xyz"])
     # Organized clouds mark missing points with NaN; they are holes, not errors.
     keep = ~np.isnan(xyz).any(axis=1)
@@ -331,6 +328,43 @@ def _parse_pcd_binary(body: bytes, dtype: np.dtype, npoints: int) -> list[np.nda
         )
     records = np.frombuffer(body, dtype=dtype, count=npoints)
     return [records[name][:, 0] for name in dtype.names]
+
+
+def _parse_pcd_compressed(path: Path, body: bytes, dtype: np.dtype, npoints: int) -> list:
+    """Decode ``DATA binary_compressed`` (what PCL's ``savePCDFileBinaryCompressed`` writes:
+    two uint32 sizes, then LZF-compressed columns) with pypcd4, a maintained PCD library.
+
+    The sizes are checked against the header first, so a corrupted file can neither make the
+    codec allocate an absurd buffer nor return a cloud of the wrong length.
+    """
+    if len(body) < 8:
+        raise ValueError("PCD binary_compressed data is truncated: no size header")
+    compressed, uncompressed = np.frombuffer(body[:8], dtype="<u4")
+    need = npoints * dtype.itemsize
+    if uncompressed != need:
+        raise ValueError(
+            f"PCD binary_compressed data says {uncompressed} bytes uncompressed, expected "
+            f"{need} for {npoints} points of {dtype.itemsize} bytes"
+        )
+    if compressed > len(body) - 8:
+        raise ValueError(
+            f"PCD binary_compressed data is truncated: {len(body) - 8} bytes, header says "
+            f"{compressed}"
+        )
+    if npoints == 0:
+        return [np.zeros(0) for _ in range(len(dtype))]
+    from pypcd4 import PointCloud  # lazy: pydantic's import costs ~0.1 s
+
+    try:
+        cloud = PointCloud.from_path(path)
+    except Exception as err:  # the codec and pydantic raise assorted types
+        reason = " ".join(str(err).split())  # one line, whatever the codec wrote
+        raise ValueError(f"PCD binary_compressed data is corrupted ({reason})") from None
+    names = cloud.fields
+    if len(names) != len(dtype):
+        raise ValueError(f"PCD reader returned {len(names)} fields, header has {len(dtype)}")
+    columns = cloud.pc_data
+    return [np.asarray(columns[name]).reshape(npoints, -1)[:, 0] for name in columns.dtype.names]
 
 
 # NumPy ------------------------------------------------------------------------------------------
