@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..sim import REASONS
+from .plotting import bounded_kde, legend_outside, method_colors
 from .run import load_task_shard
 
 #: Thresholds of the paper's table: the share of groups whose success rate is at least these.
@@ -42,14 +43,6 @@ def diversity(records: list[dict]) -> tuple[float, float]:
     q = np.array([r["quaternion"] for r in records])
     angles = [_angle_deg(q[i], q[j]) for i in range(len(q)) for j in range(i + 1, len(q))]
     return float(tcp.std(axis=0).mean()), float(np.mean(angles))
-
-
-def _kde(values: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    """Gaussian kernel density of ``values`` on ``grid`` (Silverman's bandwidth, at least 0.05)."""
-    v = np.asarray(values, float)
-    h = max(1.06 * v.std() * len(v) ** -0.2, 0.05) if len(v) > 1 else 0.1
-    d = (grid[:, None] - v[None, :]) / h
-    return np.exp(-0.5 * d * d).sum(axis=1) / (len(v) * h * np.sqrt(2 * np.pi))
 
 
 def summarise(shards: list[dict]) -> dict:
@@ -237,26 +230,29 @@ def _figures(summary: dict, out: Path) -> None:
     import matplotlib.pyplot as plt
 
     grid = np.linspace(0.0, 1.0, 201)
-    fig, ax = plt.subplots(figsize=(6.5, 4), constrained_layout=True)
+    colors = method_colors(summary)
+    fig, ax = plt.subplots(figsize=(8.5, 4), constrained_layout=True)
     for m, s in summary.items():
-        ax.plot(grid, _kde(np.array(list(s["group_rates"].values())), grid),
+        ax.plot(grid, bounded_kde(list(s["group_rates"].values()), grid), color=colors[m],
                 label=f"{m} (mean {s['mean']:.2f})")  # fmt: skip
+    ax.set_xlim(0.0, 1.0)
+    ax.set_ylim(bottom=0.0)
     ax.set_xlabel("group success rate")
     ax.set_ylabel("density")
-    ax.set_title("KDE of group success rates")
-    ax.legend(fontsize=8)
+    ax.set_title("KDE of group success rates (reflected at 0 and 1)")
+    legend_outside(ax, fontsize=8)
     fig.savefig(out / "kde.png", dpi=110)
     plt.close(fig)
-    fig, ax = plt.subplots(figsize=(6.5, 4), constrained_layout=True)
-    for i, (m, s) in enumerate(summary.items()):
-        c = f"C{i}"
+    fig, ax = plt.subplots(figsize=(8.5, 4), constrained_layout=True)
+    for m, s in summary.items():
+        c = colors[m]
         ax.scatter(*s["diversity_attempted"], marker="o", color=c, label=f"{m} attempted")
         if np.isfinite(s["diversity_successful"]).all():
             ax.scatter(*s["diversity_successful"], marker="*", s=120, color=c,
                        label=f"{m} successful")  # fmt: skip
     ax.set_xlabel("translation diversity (mean TCP std per axis, m)")
     ax.set_ylabel("rotation diversity (mean pairwise angle, °)")
-    ax.legend(fontsize=7)
+    legend_outside(ax, fontsize=7)
     fig.savefig(out / "diversity.png", dpi=110)
     plt.close(fig)
 

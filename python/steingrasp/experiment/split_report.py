@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..sim import REASONS
+from .plotting import legend_outside, method_colors
 from .run import load_task_shard, seeds_needed
 
 #: Shape bins of the procedural objects (cm): height on the table and narrowest footprint.
@@ -262,18 +263,18 @@ def plot_split(s: dict, path: Path) -> Path:
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     width = 0.8 / len(methods)
-    colors = [f"C{i}" for i in range(len(methods))]
+    colors = method_colors(methods)
     for i, m in enumerate(methods):
         r = s["methods"][m]
         vals = [r["mean"] if k == "all" else r[k]["mean"] for k in keys]
         cis = [r["ci"] if k == "all" else r[k]["ci"] for k in keys]
         x = np.arange(len(keys)) + (i - (len(methods) - 1) / 2) * width
         err = np.array([[v - c[0], c[1] - v] for v, c in zip(vals, cis, strict=True)]).T
-        ax.bar(x, vals, width, yerr=err, capsize=3, label=m, color=colors[i])
+        ax.bar(x, vals, width, yerr=err, capsize=3, label=m, color=colors[m])
     ax.set_xticks(np.arange(len(keys)), keys)
     ax.set_ylabel("mean group success")
     ax.set_ylim(0, 1)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+    legend_outside(ax, fontsize=8)
     fig.savefig(path, dpi=120)
     return path
 
