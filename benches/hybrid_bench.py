@@ -25,7 +25,7 @@ from steingrasp.views import View
 LOAD_SNIPPET = """
 import time
 t0 = time.perf_counter()
-from steingrasp.hybrid import get_model
+from steingrasp.methods.models import get_model
 ebm, load_s = get_model()
 print(time.perf_counter() - t0)
 """

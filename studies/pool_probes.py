@@ -31,7 +31,9 @@ from steingrasp.ebm.checkpoint import model_paths
 from steingrasp.ebm.model import OBJECT_POINTS, object_subset
 from steingrasp.grasps import default_tcp, pose_from_tq
 from steingrasp.grippers import load_gripper
-from steingrasp.hybrid import RERANK3_MODELS, RERANK_MODEL, _rerank, get_model
+from steingrasp.methods.models import get_model
+from steingrasp.methods.ordering import by_ensemble, rerank_gate
+from steingrasp.methods.rerank import RERANK3_MODELS, RERANK_MODEL
 from steingrasp.objects import load_split
 from steingrasp.sim import REASONS
 from tqdm import tqdm
@@ -70,7 +72,8 @@ def top_index(g: dict, energies: list, weights: list, keep=slice(None)) -> int:
     """Index (into ``keep``) of the grasp ``hybrid+rerank3``'s order puts first among ``keep``."""
     arrays = {k: v[keep] for k, v in g.items() if isinstance(v, np.ndarray)}
     arrays["index"] = np.arange(len(arrays["label"]))
-    return int(_rerank(arrays, [e[keep] for e in energies], weights)["index"][0])
+    ranked = by_ensemble(arrays, [e[keep] for e in energies], weights, rerank_gate(arrays))
+    return int(ranked["index"][0])
 
 
 def top_label(g: dict, energies: list, weights: list, keep=slice(None)) -> bool:

@@ -55,7 +55,7 @@ def features(pool: Path, models: list[str], cache: Path) -> dict:
     """Per-candidate table over all pool shards (cached; models missing from the cache are
     added): ``group``, ``object``, ``order`` (rank in AS-ICP's plan), label, reason, matching
     error, the checks and ``energy:<model>``."""
-    from steingrasp.hybrid import get_core_model
+    from steingrasp.methods.models import get_core_model
 
     old = dict(np.load(cache, allow_pickle=False)) if cache.is_file() else {}
     shards = sorted(pool.glob("*.npz"))

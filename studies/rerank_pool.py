@@ -31,15 +31,10 @@ from steingrasp.data.shards import load_shard
 from steingrasp.ebm.checkpoint import model_paths
 from steingrasp.grasps import tq_from_pose
 from steingrasp.grippers import load_gripper
-from steingrasp.hybrid import (
-    RERANK3_MODELS,
-    RERANK_MODEL,
-    RERANK_MODEL_WEIGHT,
-    _norm01,
-    _rerank,
-    get_model,
-    rerank_gate,
-)
+from steingrasp.methods.models import get_model
+from steingrasp.methods.ordering import by_ensemble, rerank_gate
+from steingrasp.methods.ordering import norm01 as _norm01
+from steingrasp.methods.rerank import RERANK3_MODELS, RERANK_MODEL, RERANK_MODEL_WEIGHT
 from steingrasp.objects import load_split
 from steingrasp.planning import estimate_center
 from steingrasp.sim import REASONS
@@ -94,12 +89,13 @@ def orders(weight: float, third_weight: float) -> dict:
         return (_norm01(g["energy"]) + weight * _norm01(g["energy_rerank"])) / (1 + weight)
 
     def gated(keys, weights):
-        """hybrid+rerank's order (hybrid.py's own _rerank) over the energies ``keys``."""
+        """hybrid+rerank's order over the energies ``keys`` (the method's own ``by_ensemble``
+        behind ``rerank_gate``)."""
 
         def order(g):
             arrays = {k: v for k, v in g.items() if isinstance(v, np.ndarray)}
             arrays["index"] = np.arange(len(g["label"]))
-            return _rerank(arrays, [g[k] for k in keys], weights)["index"]
+            return by_ensemble(arrays, [g[k] for k in keys], weights, rerank_gate(arrays))["index"]
 
         return order
 

@@ -121,7 +121,9 @@ def test_pool_rank_reorders_as_icp_by_the_ensemble():
     ens = steingrasp.plan(view.points, method="as-icp+ebm", **kw)
     key = lambda g: sorted(map(tuple, np.round(g.poses.reshape(len(g), -1), 12)))  # noqa: E731
     assert key(base) == key(ens)  # the same grasps, another order
-    from steingrasp.hybrid import POOL_MODELS, _norm01, get_core_model
+    from steingrasp.methods.models import get_core_model
+    from steingrasp.methods.ordering import norm01 as _norm01
+    from steingrasp.methods.rerank import POOL_MODELS
 
     cloud = steingrasp.planning.prepare_cloud(view.points)
     t, q = steingrasp.grasps.tq_from_pose(ens.poses)
@@ -203,9 +205,9 @@ def gate_inputs(**over) -> dict:
 
 
 def test_rerank_gate_tolerates_shallow_contact_but_not_the_table():
-    from steingrasp.hybrid import RERANK_OBJECT_TOLERANCE as TOL
-    from steingrasp.hybrid import RERANK_OCCLUSION_TOLERANCE as OCC
-    from steingrasp.hybrid import rerank_gate
+    from steingrasp.methods.ordering import RERANK_OBJECT_TOLERANCE as TOL
+    from steingrasp.methods.ordering import RERANK_OCCLUSION_TOLERANCE as OCC
+    from steingrasp.methods.ordering import rerank_gate
 
     assert rerank_gate(gate_inputs()).all()
     oc = np.array([-0.5 * TOL, -2 * TOL, 0.0])
@@ -221,7 +223,10 @@ def test_rerank_gate_tolerates_shallow_contact_but_not_the_table():
 
 
 def test_rerank_orders_gated_grasps_first_by_the_weighted_energies():
-    from steingrasp.hybrid import _rerank
+    from steingrasp.methods.ordering import by_ensemble, rerank_gate
+
+    def _rerank(result, energies, weights):
+        return by_ensemble(result, energies, weights, rerank_gate(result))
 
     result = gate_inputs(object_clearance=np.array([0.002, -1.0, 0.002]), index=np.arange(3))
     plan_e, other_e = np.array([0.0, -5.0, 1.0]), np.array([1.0, -5.0, 0.0])
@@ -254,7 +259,7 @@ def test_rerank3_orders_the_same_pool_by_three_models():
     three = small_plan("hybrid+rerank3")
     assert pose_set(three) == pose_set(small_plan("hybrid+rerank"))
     # Giving hybrid+rerank the same partners reproduces hybrid+rerank3's order exactly.
-    from steingrasp.hybrid import RERANK3_MODELS
+    from steingrasp.methods.rerank import RERANK3_MODELS
 
     same = small_plan("hybrid+rerank", rerank_models=list(RERANK3_MODELS))
     assert np.array_equal(same.poses, three.poses)

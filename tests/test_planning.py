@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import gripper_geometry as geo
 import numpy as np
@@ -282,3 +283,34 @@ def test_points_on_the_closing_line_are_counted_and_can_be_required():
     assert counts["centre", 0][:2] == (125, 125) and counts["centre", 10][2]
     assert counts["corner", 0][0] == 125 and counts["corner", 0][1] == 0
     assert counts["corner", 0][2] and not counts["corner", 10][2]
+
+
+def test_the_method_modules_never_import_the_registry_or_the_planner():
+    """The dependency runs one way: planning → methods registry → method modules."""
+    import ast
+
+    import steingrasp.methods as registry
+
+    folder = Path(registry.__file__).parent
+    for path in sorted(folder.glob("*.py")):
+        if path.name == "__init__.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                target = "." * node.level + (node.module or "")
+                names = {a.name for a in node.names}
+                assert target not in ("..planning", "steingrasp.planning"), path.name
+                assert not (target == "." and names & {"METHODS", "DEFAULT_METHOD"}), path.name
+                assert target not in ("steingrasp.methods",), path.name
+
+
+def test_every_method_takes_one_plan_request():
+    import inspect
+
+    from steingrasp.methods import METHODS, PlanRequest
+
+    for name, planner in METHODS.items():
+        params = [p for p in inspect.signature(planner).parameters.values()
+                  if p.kind is p.POSITIONAL_OR_KEYWORD and p.default is p.empty]  # fmt: skip
+        assert len(params) == 1, name
+        assert params[0].annotation in (PlanRequest, "PlanRequest"), name

@@ -1,21 +1,23 @@
-"""Planning grasps from a partial cloud: input normalisation and the method registry.
+"""Planning grasps from a partial cloud: input checks, downsampling and dispatch.
 
-``plan(cloud, method=...)`` is the one entry point. Each method turns a checked, downsampled
-``(n, 3)`` world-frame cloud into a ranked :class:`~steingrasp.grasps.GraspSet`.
+``plan(cloud, method=...)`` is the one entry point. It checks and downsamples the cloud, builds a
+:class:`~steingrasp.methods.PlanRequest` and hands it to the method of
+:data:`~steingrasp.methods.METHODS`, whose ranked arrays become a
+:class:`~steingrasp.grasps.GraspSet`.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from . import _core
-from .grasps import GraspSet, pose_from_tq, tq_from_pose
+from .grasps import GraspSet, pose_from_tq
 from .grippers import DEFAULT_GRIPPER, load_gripper
 from .io import as_cloud, load_cloud
+from .methods import DEFAULT_METHOD, METHODS, PlanRequest
 
 #: Clouds above this many points are voxel-downsampled before planning.
 DEFAULT_MAX_POINTS = 4096
@@ -67,102 +69,6 @@ def prepare_cloud(cloud, max_points: int = DEFAULT_MAX_POINTS, seed: int = 0) ->
     return np.ascontiguousarray(out, dtype=np.float64)
 
 
-def _plan_as_icp(
-    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance
-) -> tuple[dict, dict]:
-    """AS-ICP over all preshapes; returns the core's arrays and timings."""
-    t0 = time.perf_counter()
-    run = _core.SteinIcp(
-        cloud,
-        gripper,
-        list(range(len(gripper.widths))),
-        table_z,
-        centroid,
-        params,
-        threads,
-        viewpoint,
-        occlusion_tolerance,
-    )
-    iterations = int(params.get("iterations", DEFAULT_ITERATIONS))
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=iterations, desc="AS-ICP", unit="it", leave=False, delay=1.0)
-    chunk = 10
-    while run.iteration < iterations:
-        for _ in range(min(chunk, iterations - run.iteration)):
-            run.step()
-        if bar is not None:
-            bar.update(run.iteration - bar.n)
-    if bar is not None:
-        bar.close()
-    t1 = time.perf_counter()
-    result = run.finish()
-    t2 = time.perf_counter()
-    return result, {"svgd_s": t1 - t0, "ranking_s": t2 - t1}
-
-
-def _proposal_states(cloud, gripper, table_z, centroid, viewpoint, seed: int) -> np.ndarray:
-    """The heuristic proposals (:mod:`steingrasp.proposals`) as core states ``(m, 7)``."""
-    from .proposals import proposals
-
-    centre = np.asarray(cloud.mean(axis=0) if centroid is None else centroid, dtype=float)
-    reach = float(np.asarray(gripper.hull_vertices(0))[:, 2].max())
-    poses = proposals(cloud, table_z, centre, viewpoint, gripper.tcp, reach,
-                      gripper.max_width, seed=seed)  # fmt: skip
-    t, q = tq_from_pose(poses)
-    return np.hstack([t, q])
-
-
-def _plan_proposals(
-    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance
-) -> tuple[dict, dict]:
-    """The heuristic proposals alone, ranked as AS-ICP ranks its particles (no optimisation)."""
-    t0 = time.perf_counter()
-    run = _core.SteinIcp(cloud, gripper, [0], table_z, centroid, {**params, "particles": 1},
-                         threads, viewpoint, occlusion_tolerance)  # fmt: skip
-    states = _proposal_states(cloud, gripper, table_z, centroid, viewpoint, int(params["seed"]))
-    t1 = time.perf_counter()
-    result = run.rank(states)
-    return result, {"proposals_s": t1 - t0, "ranking_s": time.perf_counter() - t1}
-
-
-def _plan_as_icp_proposals(
-    cloud, gripper, table_z, centroid, params, threads, progress, viewpoint, occlusion_tolerance
-) -> tuple[dict, dict]:
-    """AS-ICP's particles and the heuristic proposals in one pool, ranked together."""
-    t0 = time.perf_counter()
-    run = _core.SteinIcp(cloud, gripper, list(range(len(gripper.widths))), table_z, centroid,
-                         params, threads, viewpoint, occlusion_tolerance)  # fmt: skip
-    run.run()
-    t1 = time.perf_counter()
-    extra = _proposal_states(cloud, gripper, table_z, centroid, viewpoint, int(params["seed"]))
-    result = run.rank(np.vstack([run.states, extra]))
-    return result, {"svgd_s": t1 - t0, "ranking_s": time.perf_counter() - t1}
-
-
-#: The method ``plan`` uses unless told otherwise, chosen on the frozen split's validation
-#: objects only (``reports/validation_v2``): AS-ICP's 224 grasps, collision-free by the strict
-#: check first, then ordered by two energy models (:data:`steingrasp.hybrid.POOL_MODELS`).
-DEFAULT_METHOD = "as-icp+ebm"
-#: Method name -> planner: ``as-icp`` here, the learned ones from :mod:`steingrasp.hybrid`.
-METHODS: dict[str, Callable] = {
-    "as-icp": _plan_as_icp,
-    "proposals": _plan_proposals,
-    "as-icp+proposals": _plan_as_icp_proposals,
-}
-
-
-def _register_learned() -> None:
-    from .hybrid import register
-
-    register(METHODS)
-
-
-_register_learned()
-
-
 def plan(
     cloud,
     method: str = DEFAULT_METHOD,
@@ -195,7 +101,7 @@ def plan(
         energy models, in the Rust core, no torch), ``"ebm"``, ``"hybrid-metrics"``,
         ``"hybrid"`` (the paper's), ``"hybrid+cost"``, ``"hybrid+fallback"``,
         ``"hybrid+cost+fallback"``, ``"hybrid+rerank"`` or ``"hybrid+rerank3"``;
-        :mod:`steingrasp.hybrid` says what each does. The learned methods take
+        :mod:`steingrasp.methods` says what each does. The learned methods take
         ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path
         A bundled gripper name or a ``gripper.json``.
@@ -236,7 +142,7 @@ def plan(
         pads (at least ``min_points_in_grasp``, default 10), then the other collision-free ones,
         then the rest; each class by ascending matching error. The learned methods: collision-free
         first, then by energy; ``hybrid+rerank``: the grasps its looser gate passes first
-        (:func:`steingrasp.hybrid.rerank_gate`), then by two models' energies (three for
+        (:func:`steingrasp.methods.ordering.rerank_gate`), then by two models' energies (three for
         ``hybrid+rerank3``), so its top grasp may be flagged ``collision_free = False`` (a
         contact of up to 5 mm, or a finger in the unseen space).
     """
@@ -267,17 +173,9 @@ def plan(
     t1 = time.perf_counter()
     core_params = {"particles": int(particles), "iterations": int(iterations), "seed": int(seed)}
     core_params.update(params)
-    result, timing = METHODS[method](
-        pts,
-        model,
-        table,
-        centroid,
-        core_params,
-        threads,
-        progress,
-        viewpoint,
-        float(occlusion_tolerance),
-    )
+    request = PlanRequest(pts, model, table, centroid, viewpoint, core_params, threads,
+                          bool(progress), float(occlusion_tolerance))  # fmt: skip
+    result, timing = METHODS[method](request)
     grasps = _to_grasp_set(result, model, method, seed, core_params)
     grasps.timing_s = {"prepare_s": t1 - t0, **timing, "total_s": time.perf_counter() - t0}
     grasps.meta = {

@@ -1,0 +1,89 @@
+"""Final orders of a pool of grasps: what comes first, then by which energy.
+
+Every function takes and returns the core's result arrays (``poses``, ``width``,
+``collision_free``, ``matching_error``, clearances, …), re-ordered best first, with ``energy``
+and ``score`` (in [0, 1]; 0 for the grasps that did not pass the first key) set.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _core
+
+#: Gate of ``hybrid+rerank``'s final order: table clearance above this (the core's default
+#: ``table_clearance``; a plan's own ``table_clearance`` replaces it),
+RERANK_TABLE_CLEARANCE = float(_core.default_params()["table_clearance"])
+#: hull at most this deep into the observed points (the core's clearance is the signed distance),
+RERANK_OBJECT_TOLERANCE = 0.005
+#: and at most this far into the unseen space beyond ``occlusion_tolerance``, metres.
+RERANK_OCCLUSION_TOLERANCE = 0.03
+
+
+def norm01(x: np.ndarray) -> np.ndarray:
+    """Min–max normalisation to [0, 1] (zeros when constant; NaN counts as the worst)."""
+    x = np.where(np.isfinite(x), x, np.nanmax(x) if np.isfinite(x).any() else 0.0)
+    span = float(x.max() - x.min()) if len(x) else 0.0
+    return (x - x.min()) / span if span > 0 else np.zeros_like(x)
+
+
+def by_energy_and_error(result: dict, energy: np.ndarray, error_weight: float) -> dict:
+    """Collision-free (strict check) first, then by norm(energy) + w·norm(matching error):
+    the order of ``ebm``, ``hybrid`` and (w = 1) ``hybrid-metrics``."""
+    err = np.asarray(result["matching_error"], float)
+    free = np.asarray(result["collision_free"], bool)
+    combined = (norm01(energy) + error_weight * norm01(err)) / (1.0 + error_weight)
+    order = np.lexsort((combined, ~free))
+    out = {k: np.asarray(v)[order] for k, v in result.items()}
+    out["energy"] = energy[order]
+    out["score"] = np.where(out["collision_free"], 1.0 - combined[order], 0.0)
+    return out
+
+
+def rerank_gate(result: dict, table_clearance: float = RERANK_TABLE_CLEARANCE) -> np.ndarray:
+    """``(m,)`` bool: the grasps that ``hybrid+rerank`` puts first (see the constants above);
+    a diverged (non-finite) pose never passes."""
+    poses = np.asarray(result["poses"], float)
+    occluded = np.asarray(result["occluded_depth"], float)  # −inf without a viewpoint
+    return (
+        np.isfinite(poses).all(axis=1)
+        & (np.asarray(result["table_clearance"], float) > table_clearance)
+        & (np.asarray(result["object_clearance"], float) > -RERANK_OBJECT_TOLERANCE)
+        & ~(occluded > RERANK_OCCLUSION_TOLERANCE)
+    )
+
+
+def by_ensemble(result: dict, energies: list, weights: list, first: np.ndarray) -> dict:
+    """The grasps where ``first`` is true first, then by the weighted mean of the min–max
+    normalised ``energies`` (lowest first); ``energy`` keeps the first model's.
+
+    Parameters
+    ----------
+    result : dict of (m, ...) arrays
+        The pool.
+    energies : list of (m,) arrays
+        One per model.
+    weights : list of float
+        One per model, >= 0, not all 0.
+    first : (m,) bool
+        The first sort key: the strict collision flag (``as-icp+ebm``) or
+        :func:`rerank_gate` (``hybrid+rerank``).
+    """
+    combined = sum(w * norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
+    first = np.asarray(first, bool)
+    order = np.lexsort((combined, ~first))
+    out = {k: np.asarray(v)[order] for k, v in result.items() if k not in ("energy", "score")}
+    out["energy"] = np.asarray(energies[0])[order]
+    out["score"] = np.where(first[order], 1.0 - combined[order], 0.0)
+    return out
+
+
+__all__ = [
+    "RERANK_OBJECT_TOLERANCE",
+    "RERANK_OCCLUSION_TOLERANCE",
+    "RERANK_TABLE_CLEARANCE",
+    "by_energy_and_error",
+    "by_ensemble",
+    "norm01",
+    "rerank_gate",
+]

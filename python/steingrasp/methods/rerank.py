@@ -1,0 +1,78 @@
+"""Methods that re-order a finished pool by an ensemble of energy models: the default
+``as-icp+ebm``, and the ensemble step of ``hybrid+rerank`` / ``hybrid+rerank3``.
+
+The constants' choices and their measurements are in ``reports/validation_v2`` (``POOL_MODELS``),
+``reports/rerank`` and ``docs/history.md`` (``RERANK_*``).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .as_icp import plan_as_icp
+from .models import get_core_model, get_model, model_pairs
+from .ordering import RERANK_TABLE_CLEARANCE, by_ensemble, rerank_gate
+from .request import PlanRequest
+
+#: ``as-icp+ebm``: the ``(model, weight)`` pairs whose normalised energies, averaged, order
+#: AS-ICP's collision-free grasps (``params["rerank_models"]`` replaces them). Chosen on labelled
+#: pools of the validation objects only (``reports/validation_v2``).
+POOL_MODELS = (("frozen_hard", 1.0), ("ycb_round2", 1.0))
+#: ``hybrid+rerank``: the model beside the plan's (weight 1) and its weight
+#: (``reports/rerank``, chosen on training objects).
+RERANK_MODEL = "ycb_group"
+RERANK_MODEL_WEIGHT = 0.5
+RERANK_MODELS = ((RERANK_MODEL, RERANK_MODEL_WEIGHT),)
+#: ``hybrid+rerank3``: the third-round model joins at the plan model's weight (``reports/rerank``).
+RERANK3_MODELS = (("ycb_round3", 1.0), (RERANK_MODEL, RERANK_MODEL_WEIGHT))
+
+#: Parameters of the hybrid loop that mean nothing to a method without SVGD on the energy.
+_HYBRID_ONLY = ("energy_weight", "energy_decay", "error_weight")
+
+
+def plan_pool_rank(req: PlanRequest, *, models: tuple = POOL_MODELS) -> tuple[dict, dict]:
+    """``as-icp+ebm``: AS-ICP over all preshapes (the pool its training data labels), ordered
+    collision-free first, then by the ensemble's normalised energies (:data:`POOL_MODELS`;
+    ``model=`` puts one model in their place). The energies come from the Rust core."""
+    params = dict(req.params)
+    if "model" in params:  # ``as-icp+ebm:MODEL``: that model alone
+        models = ((params.pop("model"), 1.0),)
+    models = model_pairs(params.pop("rerank_models", models))
+    for name in _HYBRID_ONLY:
+        params.pop(name, None)
+    loaded = [(get_core_model(name), w) for name, w in models]
+    result, timing = plan_as_icp(req.with_params(params))
+    t0 = time.perf_counter()
+    poses = np.asarray(result["poses"], float)
+    widths = np.asarray(result["width"], float)
+    energies = [ebm.energy(req.cloud, poses, widths, threads=req.threads)
+                for (ebm, _), _ in loaded]  # fmt: skip
+    out = by_ensemble(result, energies, [w for _, w in loaded], result["collision_free"])
+    load_s = sum(s for (_, s), _ in loaded)
+    return out, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
+
+
+def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
+    """``hybrid+rerank``'s final order of a finished pool: :func:`rerank_gate` first, then the
+    mean of the plan model's energy (``pool["energy"]``, weight 1) and the ``partners``'
+    ``(model, weight)`` energies, all min–max normalised (torch models)."""
+    poses = np.asarray(pool["poses"], float)
+    widths = np.asarray(pool["width"], float)
+    energies = [np.asarray(pool["energy"], float)]
+    energies += [get_model(name)[0].energy(req.cloud, poses, widths) for name, _ in partners]
+    weights = [1.0] + [w for _, w in partners]
+    table = float(req.params.get("table_clearance", RERANK_TABLE_CLEARANCE))
+    return by_ensemble(pool, energies, weights, rerank_gate(pool, table))
+
+
+__all__ = [
+    "POOL_MODELS",
+    "RERANK3_MODELS",
+    "RERANK_MODEL",
+    "RERANK_MODELS",
+    "RERANK_MODEL_WEIGHT",
+    "plan_pool_rank",
+    "rerank_pool",
+]
