@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -198,3 +199,22 @@ def test_committed_frozen_split_is_what_make_frozen_split_gives():
     from steingrasp.splits import make_frozen_split
 
     assert make_frozen_split() == json.loads(frozen_split_path().read_text())
+
+
+def test_the_demo_prints_the_released_defaults_test_split_rate():
+    """scripts/demo.sh prints this beside its one view; the report it reads must exist and
+    hold the default method."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    demo = (root / "scripts" / "demo.sh").read_text()
+    report = "reports/test_v2/ten_seeds/split_report.json"
+    assert report in demo
+    script = str(root / "scripts" / "test_split_rate.py")
+    out = subprocess.run([sys.executable, script, str(root / report)], capture_output=True,
+                         text=True, check=True)  # fmt: skip
+    assert "frozen test split" in out.stdout and "% of trials" in out.stdout
+    bad = subprocess.run([sys.executable, script, str(root / "missing.json")],
+                         capture_output=True, text=True)  # fmt: skip
+    assert bad.returncode == 1 and "no test-split result" in bad.stderr

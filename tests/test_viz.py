@@ -226,3 +226,21 @@ def test_render_views_sheet_rejects_bad_views(tmp_path):
         render_views_sheet([], tmp_path / "a.png")
     with pytest.raises(ValueError, match="views\\[0\\]"):
         render_views_sheet([(np.zeros((5, 2)), "flat")], tmp_path / "b.png")
+
+
+def test_a_view_from_above_has_no_z_ticks_to_pile_up():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from steingrasp.viz import _style_axes
+
+    fig = plt.figure()
+    steep = fig.add_subplot(121, projection="3d")
+    side = fig.add_subplot(122, projection="3d")
+    lo, hi = np.zeros(3), np.array([0.1, 0.1, 0.2])
+    _style_axes(steep, lo, hi, 80.0, -90.0)
+    _style_axes(side, lo, hi, 15.0, 30.0)
+    assert len(steep.get_zticks()) == 0 and steep.get_zlabel() == ""
+    assert len(side.get_zticks()) > 1 and side.get_zlabel() == "z [m]"
+    plt.close(fig)

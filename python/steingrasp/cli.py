@@ -269,12 +269,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         return f"{x * 1000:.1f} mm" if x == x else "–"  # NaN: the trial ended before
 
     say = (lambda *a: None) if args.quiet or args.json else print
-    say(f"{'#':>3s}  {'width':>8s}  {'reason':20s}  {'inside at grasp':>15s}  "
+    say(f"{'#':>3s}  {'width':>8s}  {'reason':20s}  {'inside at grasp':>24s}  "
         f"{'finger gap':>10s}  {'lift':>8s}")  # fmt: skip
     for i, o in enumerate(outcomes):
         inside = mm(o.grasp_penetration) + (f" ({o.penetrated})" if o.penetrated else "")
         say(
-            f"{i + 1:3d}  {mm(grasps.widths[i]):>8s}  {o.reason:20s}  {inside:>15s}  "
+            f"{i + 1:3d}  {mm(grasps.widths[i]):>8s}  {o.reason:20s}  {inside:>24s}  "
             f"{mm(o.finger_gap):>10s}  {mm(o.lift_height):>8s}"
         )
     wins = sum(o.success for o in outcomes)

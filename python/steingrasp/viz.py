@@ -540,11 +540,12 @@ def _style_axes(ax, lo, hi, elev, azim, fontsize: float = 7, zoom: float = 1.0) 
     ax.set_zlim(lo[2], hi[2])
     ax.set_box_aspect(tuple(np.asarray(hi) - lo), zoom=zoom)
     ax.view_init(elev=elev, azim=azim)
-    steep = abs(elev) > 60  # the z axis is seen nearly end-on: few ticks
-    for name in ("x", "y", "z"):
+    steep = abs(elev) > 60  # the z axis is seen end-on: its ticks would pile up, so none
+    for name in ("x", "y", "z") if not steep else ("x", "y"):
         getattr(ax, f"set_{name}label")(f"{name} [m]", fontsize=fontsize, labelpad=-2)
-        bins = 2 if name == "z" and steep else 4
-        getattr(ax, f"{name}axis").set_major_locator(MaxNLocator(nbins=bins))
+        getattr(ax, f"{name}axis").set_major_locator(MaxNLocator(nbins=4))
+    if steep:
+        ax.set_zticks([])
     ax.zaxis.set_rotate_label(False)
     ax.tick_params(labelsize=fontsize - 1, pad=-1)
     ax.set_title(f"elev {elev:g}°, azim {azim:g}°", fontsize=fontsize + 1, pad=0)
