@@ -14,6 +14,7 @@
 //! - [`occlusion`]: the unknown space behind the observed surface, seen from the viewpoint.
 //! - [`svgd`]: kernels, annealing, Adam and one SVGD step.
 //! - [`planner`]: the AS-ICP planner.
+//! - [`hybrid`]: the paper's hybrid loop, the energy model's gradient inside the planner.
 //! - [`ebm`]: inference of the learned grasp energy (weights from torch's safetensors).
 //! - [`camera`]: a ray-casting depth camera for partial views.
 
@@ -27,6 +28,7 @@ pub mod collision;
 pub mod ebm;
 pub mod error;
 pub mod gripper;
+pub mod hybrid;
 pub mod icp;
 pub mod occlusion;
 pub mod planner;

@@ -347,6 +347,11 @@ impl SteinIcp {
         self.iteration
     }
 
+    /// Iterations planned in all (`PlanParams::iterations`).
+    pub fn planned_iterations(&self) -> usize {
+        self.params.iterations
+    }
+
     /// The gradient of the potential U of every particle on fresh mini-batches, split into the
     /// weighted matching term `N ḡ` and the rest (centroid pull, collision, occlusion);
     /// `∇log p = −(N ḡ + rest)`.

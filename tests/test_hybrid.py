@@ -264,3 +264,38 @@ def test_rerank3_orders_the_same_pool_by_three_models():
     same = small_plan("hybrid+rerank", rerank_models=list(RERANK3_MODELS))
     assert np.array_equal(same.poses, three.poses)
     assert np.array_equal(same.scores, three.scores)
+
+
+def _torch_costs(tq, cloud, tcp, width):
+    """The costs of ``hybrid+cost`` written with torch: the autograd reference."""
+    from steingrasp.ebm.model import quat_to_matrix
+    from steingrasp.methods import hybrid as h
+
+    x = torch.as_tensor(tq, dtype=torch.float64).requires_grad_(True)
+    rot = quat_to_matrix(x[:, 3:])
+    partial = torch.relu(rot[:, 2, 2] - h.PARTIAL_ERROR_ONSET) ** 2
+    pts = torch.as_tensor(cloud, dtype=torch.float64)
+    local = torch.einsum("jik,jni->jnk", rot, pts[None] - x[:, None, :3]) - torch.as_tensor(tcp)
+    half = torch.tensor([0.01, width / 2, 0.02], dtype=torch.float64)
+    inside = torch.sigmoid((half - local.abs()) / 0.002).prod(dim=2)
+    total = h.PARTIAL_ERROR_WEIGHT * partial - h.POINT_IN_GRASP_WEIGHT * inside.mean(dim=1)
+    (g,) = torch.autograd.grad(total.sum(), x)
+    return g.numpy()
+
+
+def test_cost_gradients_match_autograd():
+    from steingrasp.methods.hybrid import cost_gradients
+
+    gripper = load_gripper("franka_panda")
+    rng = np.random.default_rng(0)
+    cloud = rng.normal(0.0, 0.02, (300, 3)) + [0.0, 0.0, 0.05]
+    t = rng.normal(0.0, 0.02, (6, 3)) + [0.0, 0.0, 0.05 - 0.1034]
+    q = rng.normal(size=(6, 4)) * [1.0, 0.3, 0.3, 0.3] + [2.0, 0.0, 0.0, 0.0]
+    q[0] = [0.0, 1.0, 0.0, 0.0]  # pointing up: PartialError active
+    q[1] *= 1.7  # unnormalised
+    tq = np.hstack([t, q])
+    tcp = np.asarray(gripper.tcp, float)
+    ours = cost_gradients(tq, cloud, gripper, 0.08)
+    reference = _torch_costs(tq, cloud, tcp, 0.08)
+    assert np.abs(reference).max() > 1e-3  # the test point is not a flat spot
+    np.testing.assert_allclose(ours, reference, rtol=1e-9, atol=1e-12)

@@ -1,5 +1,6 @@
 """The wheel stands alone: built, installed into a fresh venv without torch or MuJoCo, it plans
-from a ``.ply`` outside the checkout with the default method and draws the picture.
+from a ``.ply`` outside the checkout with the default method (and the paper's hybrid) and draws
+the picture.
 
 Slow (it builds the wheel and installs numpy, matplotlib, tqdm, plyfile and pypcd4 into a new
 venv from pip's cache or PyPI): ``python -m pytest -m slow tests/test_wheel.py``. CI runs it
@@ -59,6 +60,10 @@ def test_the_wheel_plans_on_its_own(wheel, tmp_path):
     grasps = json.loads((work / "g.json").read_text())
     assert grasps["method"] == "as-icp+ebm" and len(grasps["grasps"]) >= 1
     assert (work / "g.png").read_bytes()[:4] == b"\x89PNG"
+    # The paper's hybrid and its cost variant need no torch either: their loop runs in the core.
+    for method in ("hybrid", "hybrid+cost"):
+        run([exe, "plan", cloud, "-o", "h.json", "-q", "--method", method], cwd=work, env=env)
+        assert json.loads((work / "h.json").read_text())["method"] == method
     # The package's own assets, not the checkout's.
     where = run([py, "-c", "from steingrasp.assets import asset_dir; print(asset_dir())"],
                 cwd=work, env=env)  # fmt: skip

@@ -5,6 +5,7 @@ gripper's hand frame in the world. Errors: ``ValueError`` for bad arguments and 
 ``FileNotFoundError``/``OSError`` for unreadable files, ``RuntimeError`` for an internal panic.
 """
 
+from collections.abc import Sequence
 from os import PathLike
 from pathlib import Path
 
@@ -63,6 +64,19 @@ class SteinIcp:
         """One SVGD iteration; ``extra_score`` ``(J, 7)`` is added to ∇log p."""
     def step_hybrid(self, energy_grad: _F64) -> None:
         """One hybrid Stein iteration with dE/dθ ``(J, 7)`` of each particle (the EBM's)."""
+    def run_with_energy(
+        self,
+        ebm: Ebm,
+        feature: _F64,
+        centroid: Sequence[float],
+        preshape: int,
+        energy_weight: float,
+        energy_decay: float = 0.0,
+        with_matching: bool = True,
+        steps: int | None = None,
+    ) -> tuple[int, float]:
+        """Up to ``steps`` iterations with the model's energy in the update, in the core;
+        returns the iterations run and the seconds spent on the energy."""
     def run(self) -> None: ...
     @property
     def states(self) -> _F64: ...

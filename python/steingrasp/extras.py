@@ -9,8 +9,7 @@ extra       packages                                     needed by
 ``sim``     mujoco, coacd, trimesh                       ``steingrasp evaluate``, ``data
                                                          generate``, ``experiment run``, ``views``
 ``train``   torch, safetensors                           ``steingrasp train``, the torch model
-                                                         (``steingrasp.ebm.model``), ``hybrid*``
-                                                         and ``ebm`` methods (their SVGD loop)
+                                                         (``steingrasp.ebm.model``)
 ``objects`` pybullet                                     the procedural objects of the frozen
                                                          split (``steingrasp.procedural``)
 ``ray``     ray                                          ``--executor ray``

@@ -98,7 +98,7 @@ def plan(
         heuristic proposals of :mod:`steingrasp.proposals`, ranked by the same checks as
         AS-ICP's particles; no model), ``"as-icp+proposals"`` (both in one pool),
         ``"as-icp+ebm"`` (the default, :data:`DEFAULT_METHOD`: AS-ICP's grasps ordered by two
-        energy models, in the Rust core, no torch), ``"ebm"``, ``"hybrid-metrics"``,
+        energy models), ``"ebm"``, ``"hybrid-metrics"``,
         ``"hybrid"`` (the paper's), ``"hybrid+cost"``, ``"hybrid+fallback"``,
         ``"hybrid+cost+fallback"``, ``"hybrid+rerank"`` or ``"hybrid+rerank3"``;
         :mod:`steingrasp.methods` says what each does. The learned methods take

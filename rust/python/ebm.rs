@@ -17,7 +17,23 @@ use std::sync::Arc;
 /// poses. Loading a file whose tensors do not fit raises ValueError naming the tensor.
 #[pyclass(name = "Ebm", module = "steingrasp._core", frozen)]
 pub(super) struct PyEbm {
-    inner: Arc<Ebm>,
+    pub(super) inner: Arc<Ebm>,
+}
+
+/// The object of `Ebm.object_features`: its feature `(F,)` (any array shape) and centroid.
+pub(super) fn object_arg(
+    feature: &Bound<'_, PyAny>,
+    centroid: [f64; 3],
+) -> PyResult<ObjectFeatures> {
+    let feat = array2(&feature.call_method1("reshape", (1, -1))?, "feature")?
+        .as_array()
+        .iter()
+        .copied()
+        .collect::<Vec<f64>>();
+    Ok(ObjectFeatures {
+        feature: feat,
+        centroid: Vec3::new(centroid[0], centroid[1], centroid[2]),
+    })
 }
 
 #[pymethods]
@@ -83,11 +99,6 @@ impl PyEbm {
         grad: bool,
         threads: Option<i64>,
     ) -> PyResult<Py<PyAny>> {
-        let feat = array2(&feature.call_method1("reshape", (1, -1))?, "feature")?
-            .as_array()
-            .iter()
-            .copied()
-            .collect::<Vec<f64>>();
         let states: Vec<State> = rows7(&poses, "poses")?;
         let pre = preshapes
             .iter()
@@ -96,10 +107,7 @@ impl PyEbm {
                     .map_err(|_| PyValueError::new_err(format!("preshape {k} is negative")))
             })
             .collect::<PyResult<Vec<usize>>>()?;
-        let obj = ObjectFeatures {
-            feature: feat,
-            centroid: Vec3::new(centroid[0], centroid[1], centroid[2]),
-        };
+        let obj = object_arg(&feature, centroid)?;
         let pool = thread_pool(threads)?;
         let ebm = self.inner.clone();
         let (e, g) = run_detached(py, pool.as_deref(), move || {

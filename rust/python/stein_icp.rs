@@ -1,6 +1,8 @@
 //! `steingrasp._core.SteinIcp` and `plan_as_icp`: the planner's state, its steps and ranking.
 
+use super::ebm::{object_arg, PyEbm};
 use super::*;
+use crate::hybrid::EnergyTerm;
 
 fn grasps_to_dict<'py>(py: Python<'py>, grasps: &[Grasp]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -134,6 +136,39 @@ impl PySteinIcp {
     fn step_hybrid(&self, py: Python<'_>, energy_grad: Bound<'_, PyAny>) -> PyResult<()> {
         let grad = rows7(&energy_grad, "energy_grad")?;
         self.with_state(py, move |s| s.step_hybrid(&grad))
+    }
+
+    /// Runs up to `steps` more iterations (all remaining by default) with the energy model
+    /// `ebm` inside the update, computed in the core: the object is `Ebm.object_features`'
+    /// `feature` and `centroid`, the particles are scored at the model's preshape `preshape`,
+    /// `∇E` is scaled by `energy_weight · (1 − k/K)^energy_decay` and enters the hybrid step
+    /// (`with_matching`) or a plain step as the score `−∇E`. Returns the iterations run and the
+    /// seconds spent on the energy.
+    #[pyo3(signature = (ebm, feature, centroid, preshape, energy_weight, energy_decay=0.0, with_matching=true, steps=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn run_with_energy(
+        &self,
+        py: Python<'_>,
+        ebm: &PyEbm,
+        feature: Bound<'_, PyAny>,
+        centroid: [f64; 3],
+        preshape: usize,
+        energy_weight: f64,
+        energy_decay: f64,
+        with_matching: bool,
+        steps: Option<usize>,
+    ) -> PyResult<(usize, f64)> {
+        let obj = object_arg(&feature, centroid)?;
+        let model = ebm.inner.clone();
+        let term = EnergyTerm {
+            preshape,
+            weight: energy_weight,
+            decay: energy_decay,
+            with_matching,
+        };
+        self.with_state(py, move |s| {
+            s.run_with_energy(&model, &obj, term, steps.unwrap_or(usize::MAX))
+        })
     }
 
     /// Runs the remaining iterations.

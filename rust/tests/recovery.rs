@@ -1,5 +1,6 @@
 //! Integration tests of the core through its public API: ICP recovers a known rigid transform,
-//! and the planner is deterministic whatever the thread count.
+//! the planner is deterministic whatever the thread count, and the core's hybrid loop is the
+//! step-by-step one.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -7,8 +8,9 @@ use std::path::Path;
 use std::sync::Arc;
 use steingrasp::cloud::ObjectCloud;
 use steingrasp::gripper::Gripper;
+use steingrasp::hybrid::EnergyTerm;
 use steingrasp::icp::{matching_error, MatchParams};
-use steingrasp::planner::{plan_as_icp, PlanParams};
+use steingrasp::planner::{plan_as_icp, PlanParams, SteinIcp};
 use steingrasp::pose::{
     multiply, normalize, project_tangent, qdot, quaternion, state, transform, Vec3,
 };
@@ -142,4 +144,116 @@ fn sdf_signs_on_the_bundled_hand() {
     assert!(pre.sdf.query(&palm_centre).0 < -0.005);
     // Far away is outside.
     assert!(pre.sdf.query(&Vec3::new(0.0, 0.0, 0.5)).0 > 0.3);
+}
+
+/// A bundled energy model, a cylinder-like cloud and a one-preshape planner on it.
+fn hybrid_setup(
+    seed: u64,
+) -> (
+    steingrasp::ebm::Ebm,
+    steingrasp::ebm::ObjectFeatures,
+    SteinIcp,
+) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let ebm = steingrasp::ebm::Ebm::from_file(&root.join("assets/models/frozen_group.safetensors"))
+        .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let pts: Vec<[f64; 3]> = (0..600)
+        .map(|_| {
+            let a: f64 = rng.random_range(-1.5..1.5);
+            [
+                -0.035 * a.cos(),
+                0.035 * a.sin(),
+                rng.random_range(0.0..0.1),
+            ]
+        })
+        .collect();
+    let subset: Vec<Vec3> = pts[..256]
+        .iter()
+        .map(|p| Vec3::new(p[0], p[1], p[2]))
+        .collect();
+    let obj = ebm
+        .object_features(&subset, Vec3::new(0.0, 0.0, 0.05))
+        .unwrap();
+    let cloud = Arc::new(ObjectCloud::new(&pts).unwrap().with_band_grid(0.02));
+    let params = PlanParams {
+        particles: 6,
+        iterations: 12,
+        seed,
+        ..PlanParams::default()
+    };
+    let run = SteinIcp::new(cloud, bundled_gripper(), vec![6], Some(0.0), None, params).unwrap();
+    (ebm, obj, run)
+}
+
+#[test]
+fn the_core_hybrid_loop_is_the_python_loop_without_the_round_trips() {
+    let (ebm, obj, mut core) = hybrid_setup(4);
+    let (_, _, mut stepped) = hybrid_setup(4);
+    let term = EnergyTerm {
+        preshape: 1,
+        weight: 10.0,
+        decay: 0.5,
+        with_matching: true,
+    };
+    // In two calls, as the progress bar drives it.
+    assert_eq!(core.run_with_energy(&ebm, &obj, term, 5).unwrap().0, 5);
+    let (done, energy_s) = core.run_with_energy(&ebm, &obj, term, usize::MAX).unwrap();
+    assert_eq!(done, 7);
+    assert!(energy_s > 0.0);
+    assert_eq!(core.run_with_energy(&ebm, &obj, term, 3).unwrap().0, 0);
+    while stepped.iteration() < 12 {
+        let states = stepped.states().to_vec();
+        let (_, g) = ebm
+            .energy(&obj, &states, &vec![1; states.len()], true)
+            .unwrap();
+        let fade = (1.0 - stepped.iteration() as f64 / 12.0).powf(0.5);
+        let scaled: Vec<_> = g.iter().map(|x| x.map(|v| 10.0 * fade * v)).collect();
+        stepped.step_hybrid(&scaled).unwrap();
+    }
+    assert_eq!(core.states(), stepped.states());
+}
+
+#[test]
+fn a_zero_energy_without_matching_is_the_plain_step() {
+    let (ebm, obj, mut core) = hybrid_setup(2);
+    let (_, _, mut plain) = hybrid_setup(2);
+    let term = EnergyTerm {
+        preshape: 0,
+        weight: 0.0,
+        decay: 0.0,
+        with_matching: false,
+    };
+    core.run_with_energy(&ebm, &obj, term, usize::MAX).unwrap();
+    plain.run().unwrap();
+    assert_eq!(core.states(), plain.states());
+}
+
+#[test]
+fn the_core_hybrid_loop_rejects_bad_terms() {
+    let (ebm, obj, mut run) = hybrid_setup(1);
+    let bad = [
+        EnergyTerm {
+            preshape: 9,
+            weight: 1.0,
+            decay: 0.0,
+            with_matching: true,
+        },
+        EnergyTerm {
+            preshape: 0,
+            weight: -1.0,
+            decay: 0.0,
+            with_matching: true,
+        },
+        EnergyTerm {
+            preshape: 0,
+            weight: 1.0,
+            decay: f64::NAN,
+            with_matching: true,
+        },
+    ];
+    for term in bad {
+        assert!(run.run_with_energy(&ebm, &obj, term, 1).is_err());
+    }
+    assert_eq!(run.iteration(), 0);
 }

@@ -39,6 +39,11 @@ class CoreEBM:
         self.widths = np.asarray(self._ebm.widths, dtype=float)
         self.path = weights
 
+    @property
+    def core(self):
+        """The ``steingrasp._core.Ebm`` itself (for ``SteinIcp.run_with_energy``)."""
+        return self._ebm
+
     def preshape_of(self, widths) -> np.ndarray:
         """Index of the preshape nearest to each opening ``(m,)``."""
         return nearest_preshape(widths, self.widths)

@@ -26,7 +26,7 @@ import numpy as np
 
 from .. import _core
 from .as_icp import plan_as_icp
-from .models import get_model, model_pairs
+from .models import get_core_model, model_pairs
 from .ordering import by_energy_and_error
 from .request import PlanRequest
 from .rerank import rerank_pool
@@ -56,88 +56,89 @@ def _pop_weight(params: dict, name: str, default: float) -> float:
     return value
 
 
+def _rotation_and_jacobian(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation matrices ``(J, 3, 3)`` of quaternions ``(J, 4)`` (w, x, y, z), normalised first,
+    and ``dR/dq`` ``(J, 3, 3, 4)`` with respect to the unnormalised quaternion."""
+    norm = np.maximum(np.linalg.norm(q, axis=1, keepdims=True), 1e-12)
+    u = q / norm
+    w, x, y, z = u.T
+    o = np.zeros_like(w)
+    rot = np.stack([
+        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+    ], axis=1).reshape(-1, 3, 3)  # fmt: skip
+    d_unit = np.stack([  # rows R00..R22, columns d/dw, d/dx, d/dy, d/dz
+        [o, o, -4 * y, -4 * z], [-2 * z, 2 * y, 2 * x, -2 * w], [2 * y, 2 * z, 2 * w, 2 * x],
+        [2 * z, 2 * y, 2 * x, 2 * w], [o, -4 * x, o, -4 * z], [-2 * x, -2 * w, 2 * z, 2 * y],
+        [-2 * y, 2 * z, -2 * w, 2 * x], [2 * x, 2 * w, 2 * z, 2 * y], [o, -4 * x, -4 * y, o],
+    ]).transpose(2, 0, 1)  # fmt: skip
+    # Through the normalisation: d(q/|q|)/dq = (I − u uᵀ) / |q|.
+    tangent = (np.eye(4)[None] - u[:, :, None] * u[:, None, :]) / norm[:, :, None]
+    return rot, (d_unit @ tangent).reshape(-1, 3, 3, 4)
+
+
 def cost_gradients(tq: np.ndarray, cloud: np.ndarray, gripper, width: float) -> np.ndarray:
-    """Gradient ``(J, 7)`` of PartialError + PointInGrasp at poses ``(J, 7)`` (torch autograd).
+    """Gradient ``(J, 7)`` of PartialError + PointInGrasp at poses ``(J, 7)`` (analytic, numpy;
+    ``tests/test_hybrid.py`` holds it to torch's autograd).
 
     PartialError = relu(a_z − onset)² with ``a_z`` the approach's world z; PointInGrasp =
     −mean over cloud points of a soft indicator of the closing region (sigmoids 2 mm wide).
     """
-    import torch
-
-    from ..ebm.model import quat_to_matrix
-
-    x = torch.as_tensor(tq, dtype=torch.float64).requires_grad_(True)
-    rot = quat_to_matrix(x[:, 3:])
+    tq = np.asarray(tq, dtype=np.float64)
+    pts = np.asarray(cloud, dtype=np.float64)
+    rot, d_rot = _rotation_and_jacobian(tq[:, 3:])
+    d = pts[None] - tq[:, None, :3]  # (J, N, 3) world offsets from the hand origin
+    local = np.einsum("jik,jni->jnk", rot, d) - np.asarray(gripper.tcp, dtype=np.float64)
+    half = np.array([0.01, width / 2, 0.02])
+    soft = 1.0 / (1.0 + np.exp(-(half - np.abs(local)) / 0.002))  # (J, N, 3)
+    inside = soft.prod(axis=2)
+    # d(−mean inside)/d local: each factor's sigmoid derivative, times the other two.
+    d_local = (inside[..., None] * (1 - soft) * np.sign(local) / 0.002) / len(pts)
+    grad_t = -np.einsum("jik,jnk->ji", rot, d_local)
+    grad_rot = np.einsum("jni,jnk->jik", d, d_local)  # dL/dR_ik = Σ_n d_i · dL/dlocal_k
+    grad_rot *= POINT_IN_GRASP_WEIGHT
     approach_z = rot[:, 2, 2]
-    partial = torch.relu(approach_z - PARTIAL_ERROR_ONSET) ** 2
-    pts = torch.as_tensor(np.asarray(cloud, dtype=np.float64))
-    tcp = torch.as_tensor(np.asarray(gripper.tcp, dtype=np.float64))
-    local = torch.einsum("jik,jni->jnk", rot, pts[None] - x[:, None, :3]) - tcp
-    half = torch.tensor([0.01, width / 2, 0.02], dtype=torch.float64)
-    inside = torch.sigmoid((half - local.abs()) / 0.002).prod(dim=2)
-    in_grasp = -inside.mean(dim=1)
-    total = PARTIAL_ERROR_WEIGHT * partial + POINT_IN_GRASP_WEIGHT * in_grasp
-    (g,) = torch.autograd.grad(total.sum(), x)
-    return g.numpy()
+    grad_rot[:, 2, 2] += PARTIAL_ERROR_WEIGHT * 2 * np.maximum(approach_z - PARTIAL_ERROR_ONSET, 0)
+    grad_q = np.einsum("jik,jikq->jq", grad_rot, d_rot)
+    return np.hstack([POINT_IN_GRASP_WEIGHT * grad_t, grad_q])
 
 
 def plan_learned(req: PlanRequest, *, use_matching: bool, costs: bool) -> tuple[dict, dict]:
-    """The ``ebm``, ``hybrid`` and ``hybrid+cost`` methods (see the module docstring)."""
+    """The ``ebm``, ``hybrid`` and ``hybrid+cost`` methods (see the module docstring). The energy
+    and its gradient come from the Rust core; ``ebm`` and ``hybrid`` run their whole loop there
+    (``SteinIcp.run_with_energy``), ``hybrid+cost`` adds its costs between core steps."""
     params = dict(req.params)
-    ebm, load_s = get_model(params.pop("model", None))
+    ebm, load_s = get_core_model(params.pop("model", None))
     energy_weight = _pop_weight(params, "energy_weight", ENERGY_WEIGHT)
     energy_decay = _pop_weight(params, "energy_decay", ENERGY_DECAY)
     error_weight = _pop_weight(params, "error_weight", ERROR_WEIGHT)
     if not use_matching:  # the EBM alone: no matching, no centre pull; collisions still count
         params["match_weight"] = 0.0
         params["centroid_weight"] = 0.0
-    gripper, cloud = req.gripper, req.cloud
+    gripper = req.gripper
     preshape = int(np.argmax(gripper.widths))
     width = float(gripper.widths[preshape])
     t0 = time.perf_counter()
     run = req.stein_icp([preshape], params)
-    feats = ebm.object_features(cloud)
+    feats = ebm.object_features(req.cloud)
     t1 = time.perf_counter()
     iterations = int(params.get("iterations", _core.default_params()["iterations"]))
-    energy_s = 0.0
     bar = None
     if req.progress:
         from tqdm import tqdm
 
         bar = tqdm(total=iterations, desc="hybrid" if use_matching else "ebm", unit="it",
                    leave=False, delay=1.0)  # fmt: skip
-    import torch
-
-    # One torch thread: the per-iteration batch is small, and the core's threads run between.
-    torch_threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        while run.iteration < iterations:
-            states = np.asarray(run.states)
-            te = time.perf_counter()
-            _, grad = ebm.energy(
-                None, states, np.full(len(states), width), grad=True, features=feats
-            )
-            if costs:
-                grad = grad + cost_gradients(states, cloud, gripper, width)
-            # (1 − k/K)^p: late iterations leave the particles to matching and collision.
-            fade = (1.0 - run.iteration / iterations) ** energy_decay if energy_decay else 1.0
-            grad = energy_weight * fade * grad
-            energy_s += time.perf_counter() - te
-            if use_matching:
-                run.step_hybrid(grad)
-            else:
-                run.step(-grad)
-            if bar is not None:
-                bar.update()
-    finally:
-        torch.set_num_threads(torch_threads)
+    loop = _energy_loop_with_costs if costs else _energy_loop_in_core
+    energy_s = loop(req, run, ebm, feats, width, iterations, energy_weight, energy_decay,
+                    use_matching, bar)  # fmt: skip
     if bar is not None:
         bar.close()
     t2 = time.perf_counter()
     result = run.finish(list(range(len(gripper.widths))))
     poses = np.asarray(result["poses"], dtype=float)
-    energy = ebm.energy(None, poses, result["width"], features=feats)
+    energy = ebm.energy(None, poses, result["width"], features=feats, threads=req.threads)
     result = by_energy_and_error(result, energy, error_weight)
     t3 = time.perf_counter()
     return result, {
@@ -149,17 +150,56 @@ def plan_learned(req: PlanRequest, *, use_matching: bool, costs: bool) -> tuple[
     }
 
 
+def _energy_loop_in_core(req, run, ebm, feats, width, iterations, weight, decay, matching, bar):
+    """The whole loop in the core, ten iterations a call (for the progress bar); returns the
+    seconds the core spent on the energy."""
+    (preshape,) = ebm.preshape_of([width])
+    feature, centroid = feats
+    energy_s = 0.0
+    while run.iteration < iterations:
+        done, seconds = run.run_with_energy(ebm.core, feature, list(map(float, centroid)),
+                                            int(preshape), weight, decay, matching, 10)  # fmt: skip
+        energy_s += seconds
+        if bar is not None:
+            bar.update(done)
+    return energy_s
+
+
+def _energy_loop_with_costs(req, run, ebm, feats, width, iterations, weight, decay, matching, bar):
+    """``hybrid+cost``: the core's energy gradient plus the costs (numpy), one core step per
+    iteration; returns the seconds spent on energy and costs."""
+    energy_s = 0.0
+    while run.iteration < iterations:
+        states = np.asarray(run.states)
+        te = time.perf_counter()
+        _, grad = ebm.energy(None, states, np.full(len(states), width), grad=True,
+                             features=feats, threads=req.threads)  # fmt: skip
+        grad = grad + cost_gradients(states, req.cloud, req.gripper, width)
+        # (1 − k/K)^p: late iterations leave the particles to matching and collision.
+        fade = (1.0 - run.iteration / iterations) ** decay if decay else 1.0
+        grad = weight * fade * grad
+        energy_s += time.perf_counter() - te
+        if matching:
+            run.step_hybrid(grad)
+        else:
+            run.step(-grad)
+        if bar is not None:
+            bar.update()
+    return energy_s
+
+
 def plan_hybrid_metrics(req: PlanRequest) -> tuple[dict, dict]:
     """``hybrid-metrics``: AS-ICP over all preshapes, its grasps re-ordered by norm(energy) +
     norm(error), the paper's weakly integrated baseline."""
     params = dict(req.params)
-    ebm, load_s = get_model(params.pop("model", None))
+    ebm, load_s = get_core_model(params.pop("model", None))
     for name in ("energy_weight", "energy_decay"):  # no SVGD with the energy here
         params.pop(name, None)
     error_weight = _pop_weight(params, "error_weight", METRICS_ERROR_WEIGHT)
     result, timing = plan_as_icp(req.with_params(params))
     t0 = time.perf_counter()
-    energy = ebm.energy(req.cloud, np.asarray(result["poses"], float), result["width"])
+    poses = np.asarray(result["poses"], float)
+    energy = ebm.energy(req.cloud, poses, result["width"], threads=req.threads)
     result = by_energy_and_error(result, energy, error_weight)
     return result, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
 

@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from .as_icp import plan_as_icp
-from .models import get_core_model, get_model, model_pairs
+from .models import get_core_model, model_pairs
 from .ordering import RERANK_TABLE_CLEARANCE, by_ensemble, rerank_gate
 from .request import PlanRequest
 
@@ -57,11 +57,12 @@ def plan_pool_rank(req: PlanRequest, *, models: tuple = POOL_MODELS) -> tuple[di
 def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
     """``hybrid+rerank``'s final order of a finished pool: :func:`rerank_gate` first, then the
     mean of the plan model's energy (``pool["energy"]``, weight 1) and the ``partners``'
-    ``(model, weight)`` energies, all min–max normalised (torch models)."""
+    ``(model, weight)`` energies, all min–max normalised (the core's energies)."""
     poses = np.asarray(pool["poses"], float)
     widths = np.asarray(pool["width"], float)
     energies = [np.asarray(pool["energy"], float)]
-    energies += [get_model(name)[0].energy(req.cloud, poses, widths) for name, _ in partners]
+    energies += [get_core_model(name)[0].energy(req.cloud, poses, widths, threads=req.threads)
+                 for name, _ in partners]  # fmt: skip
     weights = [1.0] + [w for _, w in partners]
     table = float(req.params.get("table_clearance", RERANK_TABLE_CLEARANCE))
     return by_ensemble(pool, energies, weights, rerank_gate(pool, table))
