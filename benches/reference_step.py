@@ -1,7 +1,7 @@
 """A vectorised numpy reference of one SVGD-ICP step of ``steingrasp._core.SteinIcp``.
 
 This is the baseline that ``benches/plan_bench.py`` times against the Rust core. It implements
-the same maths as ``rust/planner.rs`` (``potential_gradients`` and ``step``), ``rust/icp.rs``,
+the same maths as ``rust/planner/step.rs`` (``potential_gradients`` and ``step``), ``rust/icp.rs``,
 ``rust/collision.rs``, ``rust/sdf.rs``, ``rust/svgd.rs`` and ``rust/pose.rs``, for the particles
 of ONE preshape group, with the same amount of work per step:
 
@@ -250,7 +250,7 @@ def load_description_for(gripper) -> dict:
 
 
 # --------------------------------------------------------------------------------------------
-# The potential's gradient (rust/icp.rs, rust/collision.rs, rust/planner.rs).
+# The potential's gradient (rust/icp.rs, rust/collision.rs, rust/planner/step.rs).
 # --------------------------------------------------------------------------------------------
 
 

@@ -23,7 +23,7 @@ from .methods import DEFAULT_METHOD, METHODS, PlanRequest
 DEFAULT_MAX_POINTS = 4096
 #: Clouds above this many points are first randomly thinned (bounded memory for the voxel grid).
 _PRETHIN_POINTS = 200_000
-#: The core's planner defaults (``PlanParams::default()`` in ``rust/planner.rs``, the one
+#: The core's planner defaults (``PlanParams::default()`` in ``rust/planner/params.rs``, the one
 #: source): every name ``**params`` accepts, with its default.
 CORE_DEFAULTS: dict = dict(_core.default_params())
 #: Those the Python API exposes by name (the rest go through ``**params``).
