@@ -22,7 +22,7 @@ import json
 from pathlib import Path
 
 import numpy as np
-from steingrasp.cli import _object_meshes
+from steingrasp.cli.datasets import object_meshes
 from steingrasp.data import groups_for
 from steingrasp.experiment.run import load_task_shard, run_experiment, tasks_for
 
@@ -38,7 +38,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("runs/tune"))
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
-    groups = groups_for(_object_meshes("train"))
+    groups = groups_for(object_meshes("train"))
     groups = groups[args.offset :: max(1, len(groups) // args.groups)][: args.groups]
     rows = []
     for text in args.config or ["{}"]:
@@ -63,8 +63,11 @@ def main() -> None:
             "offset": args.offset,
         }
         rows.append(row)
-        print(f"{json.dumps(extra):50s} mean {row['mean']:.3f}  top free "
-              f"{row['top_collision_free']:.2f}  {row['reasons']}", flush=True)  # fmt: skip
+        print(
+            f"{json.dumps(extra):50s} mean {row['mean']:.3f}  top free "
+            f"{row['top_collision_free']:.2f}  {row['reasons']}",
+            flush=True,
+        )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"method": args.method, "rows": rows}, indent=1) + "\n")

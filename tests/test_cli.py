@@ -73,9 +73,19 @@ def test_written_grasps_are_the_best(planned):
 
 def test_plan_prints_a_summary(tmp_path):
     out = cli(
-        "plan", CLOUD, "-o", tmp_path / "g.json", "--method", "as-icp", "--particles", 4,
-        "--iterations", 10, "--top", 0,
-    )  # fmt: skip
+        "plan",
+        CLOUD,
+        "-o",
+        tmp_path / "g.json",
+        "--method",
+        "as-icp",
+        "--particles",
+        4,
+        "--iterations",
+        10,
+        "--top",
+        0,
+    )
     assert out.returncode in (0, 3), out.stderr
     assert "planned 28 grasps" in out.stdout
     assert len(json.loads((tmp_path / "g.json").read_text())["grasps"]) == 28
@@ -224,22 +234,25 @@ def _without(modules, *args) -> subprocess.CompletedProcess:
         "from steingrasp.cli import main\n"
         f"sys.exit(main({[str(a) for a in args]!r}))\n"
     )
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120)  # fmt: skip
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
 
 
 OPTIONAL = ("torch", "safetensors", "mujoco", "coacd", "trimesh", "pybullet", "rtree")
 
 
 def test_default_plans_without_any_extra(tmp_path):
-    out = _without(OPTIONAL, "plan", CLOUD, "-o", tmp_path / "g.json", "--render",
-                   tmp_path / "g.png", "-q")  # fmt: skip
+    out = _without(
+        OPTIONAL, "plan", CLOUD, "-o", tmp_path / "g.json", "--render", tmp_path / "g.png", "-q"
+    )
     assert out.returncode == 0, out.stderr
     assert json.loads((tmp_path / "g.json").read_text())["method"] == "as-icp+ebm"
 
 
-def test_a_missing_extra_is_named(tmp_path):
+def test_a_missing_extra_is_named_and_planning_needs_none(tmp_path):
+    # Planning with a learned method needs no extra (the core runs the model); training does.
     out = _without(OPTIONAL, "plan", CLOUD, "-o", tmp_path / "g.json", "--method", "hybrid", "-q")
+    assert out.returncode in (0, 3), out.stderr
+    out = _without(OPTIONAL, "train", "--data", tmp_path, "-o", tmp_path / "m.safetensors")
     line = assert_one_line_error(out)
     assert "'torch'" in line and "steingrasp[train]" in line
     scene = CLOUD.parent
@@ -269,8 +282,19 @@ def test_exit_codes_tell_usage_from_bad_input(tmp_path):
 
 
 def test_json_prints_only_the_result_on_stdout(tmp_path):
-    out = cli("plan", CLOUD, "--method", "as-icp", "--particles", 4, "--iterations", 10,
-              "-o", tmp_path / "g.json", "--json")  # fmt: skip
+    out = cli(
+        "plan",
+        CLOUD,
+        "--method",
+        "as-icp",
+        "--particles",
+        4,
+        "--iterations",
+        10,
+        "-o",
+        tmp_path / "g.json",
+        "--json",
+    )
     assert out.returncode in (0, 3), out.stderr
     d = json.loads(out.stdout)
     assert d["format"] == "steingrasp.grasps/1" and d["output"] == str(tmp_path / "g.json")
@@ -278,11 +302,32 @@ def test_json_prints_only_the_result_on_stdout(tmp_path):
 
 def test_evaluate_quiet_prints_nothing(tmp_path):
     pytest.importorskip("mujoco")
-    plan = cli("plan", CLOUD, "--method", "as-icp", "--particles", 4, "--iterations", 10,
-               "--top", 1, "-o", tmp_path / "g.json", "-q")  # fmt: skip
+    plan = cli(
+        "plan",
+        CLOUD,
+        "--method",
+        "as-icp",
+        "--particles",
+        4,
+        "--iterations",
+        10,
+        "--top",
+        1,
+        "-o",
+        tmp_path / "g.json",
+        "-q",
+    )
     assert plan.returncode in (0, 3), plan.stderr
-    out = cli("evaluate", "--grasps", tmp_path / "g.json", "--scene", CLOUD.parent, "-q",
-              "-o", tmp_path / "o.json")  # fmt: skip
+    out = cli(
+        "evaluate",
+        "--grasps",
+        tmp_path / "g.json",
+        "--scene",
+        CLOUD.parent,
+        "-q",
+        "-o",
+        tmp_path / "o.json",
+    )
     assert out.returncode == 0, out.stderr
     assert out.stdout == ""
     assert len(json.loads((tmp_path / "o.json").read_text())["outcomes"]) == 1
@@ -290,15 +335,38 @@ def test_evaluate_quiet_prints_nothing(tmp_path):
 
 def test_several_clouds_plan_into_a_folder(tmp_path):
     other = example_cloud("006_mustard_bottle", "yaw000_h0.70")
-    out = cli("plan", CLOUD, other, "-o", tmp_path / "batch", "--method", "as-icp",
-              "--particles", 4, "--iterations", 10, "-q")  # fmt: skip
+    out = cli(
+        "plan",
+        CLOUD,
+        other,
+        "-o",
+        tmp_path / "batch",
+        "--method",
+        "as-icp",
+        "--particles",
+        4,
+        "--iterations",
+        10,
+        "-q",
+    )
     assert out.returncode in (0, 3), out.stderr
     names = sorted(p.name for p in (tmp_path / "batch").iterdir())
     assert names == ["yaw000_h0.70__cloud.json", "yaw090_h0.70__cloud.json"]  # stems repeat
     d = json.loads((tmp_path / "batch" / "yaw000_h0.70__cloud.json").read_text())
     assert d["meta"]["cloud_file"] == str(other)
-    folder = cli("plan", CLOUD.parent, "-o", tmp_path / "one.json", "--method", "as-icp",
-                 "--particles", 4, "--iterations", 10, "-q")  # fmt: skip
+    folder = cli(
+        "plan",
+        CLOUD.parent,
+        "-o",
+        tmp_path / "one.json",
+        "--method",
+        "as-icp",
+        "--particles",
+        4,
+        "--iterations",
+        10,
+        "-q",
+    )
     assert folder.returncode in (0, 3) and (tmp_path / "one.json").is_file()  # one cloud in it
     bad = cli("plan", CLOUD, other, "-o", tmp_path / "x.json", "-q")
     assert bad.returncode == 1 and "folder" in bad.stderr

@@ -1,0 +1,145 @@
+"""``steingrasp data``: generate labelled grasp datasets and summarise them."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+#: Names ``--objects`` accepts besides object ids (see :func:`object_ids`).
+OBJECT_SETS = "train, validation, test, all (the frozen split), ycb-train, ycb-unseen, ycb"
+
+
+def object_ids(spec: str) -> list[str]:
+    """Object ids of a comma-separated list of ids and set names, in the order given, each
+    object once: ``train``, ``validation``, ``test`` and ``all`` name the frozen split
+    (``assets/splits/frozen.json``); ``ycb-train``, ``ycb-unseen`` (also ``unseen``) and ``ycb``
+    the YCB split it started from (``assets/splits/ycb.json``)."""
+    from ..objects import load_split
+    from ..splits import load_frozen_split
+
+    ycb, frozen = load_split(), load_frozen_split()
+    named = {k: frozen[k] for k in ("train", "validation", "test")}
+    named["all"] = frozen["train"] + frozen["validation"] + frozen["test"]
+    named["ycb-train"] = ycb["train"]
+    named["ycb-unseen"] = named["unseen"] = ycb["unseen"]
+    named["ycb"] = sorted(ycb["train"] + ycb["unseen"])
+    ids = [
+        i for tok in spec.split(",") if tok.strip() for i in named.get(tok.strip(), [tok.strip()])
+    ]
+    return list(dict.fromkeys(ids))
+
+
+def object_meshes(spec: str) -> dict[str, Path]:
+    """``{id: mesh}`` of :func:`object_ids` (YCB ids and procedural ``pb_NNN``)."""
+    from ..splits import object_mesh
+
+    return {i: object_mesh(i) for i in object_ids(spec)}
+
+
+def _cmd_data_generate(args: argparse.Namespace) -> int:
+    from ..data import generate, groups_for
+    from ..splits import training_groups
+
+    if args.views == "paper":
+        groups = groups_for(object_meshes(args.objects))
+    elif args.views == "eval":
+        groups = _eval_groups_view_major(object_ids(args.objects))
+    else:
+        groups = training_groups(object_ids(args.objects), args.views_per_object, args.view_seed)
+    if args.limit:
+        groups = groups[: args.limit]
+    params = {"particles": args.particles, "iterations": args.iterations, "method": args.method}
+    if args.model:
+        params["model"] = args.model
+    if not args.quiet:
+        print(
+            f"{len(groups)} groups -> {args.out} ({args.method}; {args.executor}, "
+            f"{args.workers} workers)"
+        )
+    result = generate(
+        groups,
+        args.out,
+        params,
+        seed=args.seed,
+        workers=args.workers,
+        executor=args.executor,
+        progress=not args.quiet,
+    )
+    if not args.quiet:
+        print(
+            f"done {len(result['done'])}, already there {len(result['skipped'])}, "
+            f"failed {len(result['failed'])} in {result['elapsed_s']:.0f} s"
+        )
+    for name, err in result["failed"].items():
+        print(f"steingrasp: group {name} failed: {err}", file=sys.stderr)
+    return 1 if result["failed"] else 0
+
+
+def _eval_groups_view_major(ids: list[str]) -> list:
+    """The frozen split's evaluation groups of ``ids`` (``splits.evaluation_groups``), the
+    objects in the experiment's seeded order and the views major, so that a partial run labels
+    one view of every object before a second."""
+    import numpy as np
+
+    from ..splits import evaluation_groups
+
+    ids = [ids[i] for i in np.random.default_rng(0).permutation(len(ids))]
+    rank = {name: k for k, name in enumerate(ids)}
+    return sorted(evaluation_groups(ids), key=lambda g: (g.index, rank[g.object]))
+
+
+def _cmd_data_summary(args: argparse.Namespace) -> int:
+    import json
+
+    from ..data.shards import load_shards, summarise_shards
+
+    print(json.dumps(summarise_shards(load_shards(args.folder)), indent=1))
+    return 0
+
+
+def add_data_parser(sub) -> None:
+    """The ``data`` commands."""
+    data = sub.add_parser("data", help="grasp datasets")
+    dsub = data.add_subparsers(dest="data_command", required=True)
+    gen = dsub.add_parser("generate", help="planned candidates per group, labelled in MuJoCo")
+    gen.add_argument(
+        "--objects", default="train", help=f"{OBJECT_SETS}, or comma-separated object ids"
+    )
+    gen.add_argument(
+        "--views",
+        choices=("random", "eval", "paper"),
+        default="random",
+        help="random: views drawn per group (camera distance, height, yaw, depth noise, missing "
+        "pixels; steingrasp.splits); eval: the frozen split's evaluation views (labelled pools "
+        "of validation objects, for choosing orders offline); paper: the paper's 8 noise-free "
+        "views (default: random)",
+    )
+    gen.add_argument("--views-per-object", type=int, default=1, help="random views per object")
+    gen.add_argument("--view-seed", type=int, default=0, help="seed of the random views")
+    gen.add_argument(
+        "-o",
+        "--output",
+        "--out",
+        dest="out",
+        type=Path,
+        default=Path("data/frozen_train"),
+        help="dataset folder (default: data/frozen_train)",
+    )
+    gen.add_argument("--workers", type=int, default=1, help="parallel groups (local executor)")
+    gen.add_argument("--executor", choices=("local", "ray"), default="local")
+    gen.add_argument("--particles", type=int, default=32, help="particles per preshape")
+    gen.add_argument("--iterations", type=int, default=100)
+    gen.add_argument(
+        "--method",
+        default="as-icp",
+        help="planner whose grasps are labelled: as-icp (round 1) or hybrid (the 'new data' round)",
+    )
+    gen.add_argument("--model", default=None, help="EBM of a learned --method")
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--limit", type=int, default=0, help="only the first N groups (0: all)")
+    gen.add_argument("-q", "--quiet", action="store_true")
+    gen.set_defaults(func=_cmd_data_generate)
+    summ = dsub.add_parser("summary", help="counts of a dataset folder (groups, grasps, reasons)")
+    summ.add_argument("folder", type=Path, help="dataset folder of shards")
+    summ.set_defaults(func=_cmd_data_summary)
