@@ -45,14 +45,18 @@ def main() -> None:
     CoreEBM(args.model)
     t_load = median_time(lambda: load_model(args.model), args.runs)
     c_load = median_time(lambda: CoreEBM(args.model), args.runs)
-    print(f"load model: torch {t_load * 1e3:.1f} ms, core {c_load * 1e3:.1f} ms "
-          f"(median of {args.runs}; target <= 200 ms)")  # fmt: skip
+    print(
+        f"load model: torch {t_load * 1e3:.1f} ms, core {c_load * 1e3:.1f} ms "
+        f"(median of {args.runs}; target <= 200 ms)"
+    )
     ebm, core = load_model(args.model), CoreEBM(args.model)
     cloud = load_cloud(asset_dir() / "objects/006_mustard_bottle/views/yaw000_h0.70/cloud.ply")
     t_feat = median_time(lambda: ebm.object_features(cloud), args.runs)
     c_feat = median_time(lambda: core.object_features(cloud), args.runs)
-    print(f"object features ({len(cloud)} points): torch {t_feat * 1e3:.1f} ms, "
-          f"core {c_feat * 1e3:.1f} ms")  # fmt: skip
+    print(
+        f"object features ({len(cloud)} points): torch {t_feat * 1e3:.1f} ms, "
+        f"core {c_feat * 1e3:.1f} ms"
+    )
     feats, cfeats = ebm.object_features(cloud), core.object_features(cloud)
     rng = np.random.default_rng(0)
     print("| J | torch energy + gradient | core | torch / core |\n|---:|---:|---:|---:|")
@@ -62,11 +66,17 @@ def main() -> None:
         tq = np.concatenate([cloud.mean(axis=0) + rng.normal(0, 0.03, (j, 3)), q], axis=1)
         times = {"torch": [], "core": []}
         for _ in range(args.runs):  # alternate, so that load changes hit both alike
-            times["torch"].append(median_time(
-                lambda tq=tq: ebm.energy(None, tq, grad=True, features=feats), 1))  # fmt: skip
-            times["core"].append(median_time(
-                lambda tq=tq: core.energy(None, tq, grad=True, features=cfeats,
-                                          threads=args.threads), 1))  # fmt: skip
+            times["torch"].append(
+                median_time(lambda tq=tq: ebm.energy(None, tq, grad=True, features=feats), 1)
+            )
+            times["core"].append(
+                median_time(
+                    lambda tq=tq: core.energy(
+                        None, tq, grad=True, features=cfeats, threads=args.threads
+                    ),
+                    1,
+                )
+            )
         t, c = statistics.median(times["torch"]), statistics.median(times["core"])
         print(f"| {j} | {t * 1e3:.2f} ms | {c * 1e3:.2f} ms | {t / c:.2f} |")
 

@@ -62,10 +62,13 @@ def main() -> None:
                 if k in parts[0]:
                     stages[method][k].append(statistics.median(p[k] for p in parts))
     loads = [
-        float(subprocess.run([sys.executable, "-c", LOAD_SNIPPET], capture_output=True,
-                             text=True, check=True).stdout.split()[-1])
+        float(
+            subprocess.run(
+                [sys.executable, "-c", LOAD_SNIPPET], capture_output=True, text=True, check=True
+            ).stdout.split()[-1]
+        )
         for _ in range(args.runs)
-    ]  # fmt: skip
+    ]
     fresh = fresh_processes(args.runs)
     total = {m: statistics.median(v) for m, v in rows.items()}
     out = {
@@ -105,8 +108,20 @@ def fresh_processes(runs: int) -> dict:
         for _ in range(runs):
             for name, extra in methods.items():
                 report = Path(tmp) / "time.txt"
-                cmd = [gnu_time, "-f", "%e %M", "-o", str(report), str(exe), "plan",
-                       str(view / "cloud.ply"), "-o", f"{tmp}/g.json", "-q", *extra]  # fmt: skip
+                cmd = [
+                    gnu_time,
+                    "-f",
+                    "%e %M",
+                    "-o",
+                    str(report),
+                    str(exe),
+                    "plan",
+                    str(view / "cloud.ply"),
+                    "-o",
+                    f"{tmp}/g.json",
+                    "-q",
+                    *extra,
+                ]
                 subprocess.run(cmd, check=True)
                 wall, kib = report.read_text().split()[-2:]
                 out[name]["wall_s"].append(float(wall))

@@ -63,8 +63,10 @@ def main() -> None:
     t = time.perf_counter()
     sim.evaluate(view, big, workers=workers)
     dt = time.perf_counter() - t
-    print(f"{workers} workers: {len(big[0]) / dt:.1f} trials/s ({len(big[0])} trials, "
-          f"{dt:.2f} s incl. process start and scene builds)")  # fmt: skip
+    print(
+        f"{workers} workers: {len(big[0]) / dt:.1f} trials/s ({len(big[0])} trials, "
+        f"{dt:.2f} s incl. process start and scene builds)"
+    )
 
 
 if __name__ == "__main__":

@@ -1079,20 +1079,26 @@ def parse_args() -> argparse.Namespace:
     """Command-line arguments."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument(
-        "--out", type=Path, default=None,
+        "--out",
+        type=Path,
+        default=None,
         help="output directory (default: assets/grippers/<name>)",
-    )  # fmt: skip
+    )
     parser.add_argument(
-        "--parts", choices=("body", "geom"), default="body",
+        "--parts",
+        choices=("body", "geom"),
+        default="body",
         help="solid parts: one hull per body (franka_panda, the default gripper) or one per "
         "MuJoCo collision geom (franka_panda_geoms: the evaluator's shapes exactly)",
-    )  # fmt: skip
+    )
     parser.add_argument("--name", default=None, help="gripper name (default: from --parts)")
     parser.add_argument(
-        "--src", type=Path, default=None,
+        "--src",
+        type=Path,
+        default=None,
         help=f"folder of hand.xml and its meshes (default: {PACKAGE}'s Menagerie copy; the "
         "bundled assets/grippers/franka_panda holds the same files, see SOURCE.md)",
-    )  # fmt: skip
+    )
     parser.add_argument("--plot", type=Path, default=DEFAULT_PLOT, help="sanity plot (PNG)")
     parser.add_argument("--no-plot", action="store_true", help="skip the sanity plot")
     parser.add_argument("--spacing", type=float, default=SPACING, help="inner-surface grid [m]")

@@ -33,9 +33,14 @@ def relabel(shard: dict) -> list[str]:
     obj = shard["meta"]["group"]["object"]
     scene_kw, params = split_params({})
     outcomes = run_all(
-        ycb_mesh(obj), shard["object_pose"], float(shard["table_z"]), scene_kw, params,
-        shard["poses"], shard["widths"],
-    )  # fmt: skip
+        ycb_mesh(obj),
+        shard["object_pose"],
+        float(shard["table_z"]),
+        scene_kw,
+        params,
+        shard["poses"],
+        shard["widths"],
+    )
     return [o.reason for o in outcomes]
 
 
@@ -57,19 +62,25 @@ def main() -> None:
         new = relabel(s)
         for a, b in zip(old, new, strict=True):
             table[a][b] += 1
-        per_group.append({
-            "group": s["meta"]["group"], "grasps": len(old),
-            "old_positives": sum(r == "success" for r in old),
-            "new_positives": sum(r == "success" for r in new),
-            "mujoco_then": s["meta"]["versions"]["mujoco"],
-        })  # fmt: skip
+        per_group.append(
+            {
+                "group": s["meta"]["group"],
+                "grasps": len(old),
+                "old_positives": sum(r == "success" for r in old),
+                "new_positives": sum(r == "success" for r in new),
+                "mujoco_then": s["meta"]["versions"]["mujoco"],
+            }
+        )
     old_reasons = [r for r in sim.REASONS if r in table]
     result = {
-        "data": str(args.data), "groups": len(per_group), "seed": args.seed,
+        "data": str(args.data),
+        "groups": len(per_group),
+        "seed": args.seed,
         "grasps": int(sum(g["grasps"] for g in per_group)),
-        "table": {a: dict(table[a]) for a in old_reasons}, "per_group": per_group,
+        "table": {a: dict(table[a]) for a in old_reasons},
+        "per_group": per_group,
         "mujoco_now": __import__("mujoco").__version__,
-    }  # fmt: skip
+    }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "flips.json").write_text(json.dumps(result, indent=1) + "\n")
     (args.out / "README.md").write_text(render(result))

@@ -60,14 +60,29 @@ def main() -> None:
         group = Group(**shard["group"])
         png = args.out / f"{args.method.replace('+', '_')}__{reason}.png"
         caption = f"{args.method} on {shard['group_name']}, seed {rec['seed']}"
-        o = render_trial(group.view(), pose_of(rec), rec["width"], png, size=(240, 320),
-                         distance=0.4, see_through=True, caption=caption)  # fmt: skip
+        o = render_trial(
+            group.view(),
+            pose_of(rec),
+            rec["width"],
+            png,
+            size=(240, 320),
+            distance=0.4,
+            see_through=True,
+            caption=caption,
+        )
         note = "" if o.reason == reason else f" (re-run gave {o.reason})"
         print(f"{png}: {shard['group_name']} seed {rec['seed']}: {reason}{note}")
-        shown.append({"png": png.name, "group": shard["group_name"], "seed": rec["seed"],
-                      "source": source_of(shard["object"]), "reason": reason,
-                      "rerun_reason": o.reason,
-                      "grasp_penetration": rec.get("grasp_penetration")})  # fmt: skip
+        shown.append(
+            {
+                "png": png.name,
+                "group": shard["group_name"],
+                "seed": rec["seed"],
+                "source": source_of(shard["object"]),
+                "reason": reason,
+                "rerun_reason": o.reason,
+                "grasp_penetration": rec.get("grasp_penetration"),
+            }
+        )
     name = args.method.replace("+", "_")
     (args.out / f"{name}__failures.json").write_text(json.dumps(shown, indent=1) + "\n")
 

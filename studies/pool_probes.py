@@ -107,22 +107,37 @@ def main() -> None:
         cloud = shard["cloud"].astype(float)
         avg = [averaged_energy(m, cloud, g["poses"], g["width"], args.subsets) for m in models]
         obj = shard["meta"]["group"]["object"]
-        rows.append({
-            "fair": obj in unseen or path.stem in val, "unseen": obj in unseen,
-            "default": top_label(g, plain, weights, slice(0, n)),
-            "with_naive": top_label(g, plain, weights),
-            "averaged": top_label(g, avg, weights, slice(0, n)),
-            "naive": bool(g["label"][n]),
-            "picked_naive": top_index(g, plain, weights) == n,
-        })  # fmt: skip
-    summary = {"pool": str(args.pool), "subsets": args.subsets, "models": list(names),
-               "weights": weights, "splits": {}}  # fmt: skip
+        rows.append(
+            {
+                "fair": obj in unseen or path.stem in val,
+                "unseen": obj in unseen,
+                "default": top_label(g, plain, weights, slice(0, n)),
+                "with_naive": top_label(g, plain, weights),
+                "averaged": top_label(g, avg, weights, slice(0, n)),
+                "naive": bool(g["label"][n]),
+                "picked_naive": top_index(g, plain, weights) == n,
+            }
+        )
+    summary = {
+        "pool": str(args.pool),
+        "subsets": args.subsets,
+        "models": list(names),
+        "weights": weights,
+        "splits": {},
+    }
     for split in ("all", "fair", "unseen"):
         sel = [r for r in rows if split == "all" or r[split]]
-        summary["splits"][split] = {"groups": len(sel)} | {
-            k: float(np.mean([r[k] for r in sel])) for k in ("default", "with_naive", "averaged")
-        } | {"naive_picked": sum(r["picked_naive"] for r in sel),
-             "naive_picked_held": sum(r["picked_naive"] and r["naive"] for r in sel)}  # fmt: skip
+        summary["splits"][split] = (
+            {"groups": len(sel)}
+            | {
+                k: float(np.mean([r[k] for r in sel]))
+                for k in ("default", "with_naive", "averaged")
+            }
+            | {
+                "naive_picked": sum(r["picked_naive"] for r in sel),
+                "naive_picked_held": sum(r["picked_naive"] and r["naive"] for r in sel),
+            }
+        )
         print(split, summary["splits"][split])
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(summary, indent=1) + "\n")

@@ -29,8 +29,16 @@ from steingrasp.grasps import tq_from_pose
 from steingrasp.grippers import DEFAULT_GRIPPER, load_gripper
 from steingrasp.planning import VIEW_CENTROID_WEIGHT, estimate_center
 
-CHECKS = ("object_clearance", "table_clearance", "occluded_depth", "points_in_grasp",
-          "points_on_line", "collision_free", "holds", "tcp_depth")  # fmt: skip
+CHECKS = (
+    "object_clearance",
+    "table_clearance",
+    "occluded_depth",
+    "points_in_grasp",
+    "points_on_line",
+    "collision_free",
+    "holds",
+    "tcp_depth",
+)
 
 
 def pool_checks(shard: dict, gripper) -> dict:
@@ -72,16 +80,22 @@ def features(pool: Path, models: list[str], cache: Path) -> dict:
             m = len(s["labels"])
             t, q = tq_from_pose(s["poses"])
             tq = np.hstack([t, q])
-            rows = {f"energy:{name}": e.energy(s["cloud"], tq, s["widths"])
-                    for name, e in ebms.items()}  # fmt: skip
+            rows = {
+                f"energy:{name}": e.energy(s["cloud"], tq, s["widths"]) for name, e in ebms.items()
+            }
             if not old:
                 rows.update(pool_checks(s, gripper))
-                rows.update({
-                    "group": np.full(m, path.stem), "object": np.full(m, path.stem.split("__")[0]),
-                    "order": np.arange(m), "label": s["labels"].astype(bool),
-                    "reason": s["reasons"], "matching_error": s["matching_errors"],
-                    "width": s["widths"],
-                })  # fmt: skip
+                rows.update(
+                    {
+                        "group": np.full(m, path.stem),
+                        "object": np.full(m, path.stem.split("__")[0]),
+                        "order": np.arange(m),
+                        "label": s["labels"].astype(bool),
+                        "reason": s["reasons"],
+                        "matching_error": s["matching_errors"],
+                        "width": s["widths"],
+                    }
+                )
             for key, v in rows.items():
                 table.setdefault(key, []).append(np.asarray(v))
             print(f"\r{k + 1}/{len(shards)} pools", end="", file=sys.stderr)
@@ -114,17 +128,23 @@ def bootstrap(per_group: dict[str, bool], draws: int = 2000, seed: int = 0) -> t
     objs = sorted({g.split("__")[0] for g in per_group})
     of = {g: g.split("__")[0] for g in per_group}
     sums = np.array(
-        [[sum(v for g, v in per_group.items() if of[g] == o), sum(of[g] == o for g in of)]
-         for o in objs], float,
-    )  # fmt: skip
+        [
+            [sum(v for g, v in per_group.items() if of[g] == o), sum(of[g] == o for g in of)]
+            for o in objs
+        ],
+        float,
+    )
     idx = np.random.default_rng(seed).integers(0, len(objs), (draws, len(objs)))
     means = sums[idx, 0].sum(1) / sums[idx, 1].sum(1)
     return float(sums[:, 0].sum() / sums[:, 1].sum()), *np.percentile(means, [2.5, 97.5]).tolist()
 
 
 def gate(r: dict, obj_tol: float, occ_tol: float, table: float = 0.003) -> np.ndarray:
-    return ((r["table_clearance"] > table) & (r["object_clearance"] > -obj_tol)
-            & ~(r["occluded_depth"] > occ_tol))  # fmt: skip
+    return (
+        (r["table_clearance"] > table)
+        & (r["object_clearance"] > -obj_tol)
+        & ~(r["occluded_depth"] > occ_tol)
+    )
 
 
 def orders(models: list[str], ensembles: list[list[str]]) -> dict:
@@ -234,14 +254,23 @@ def main(argv=None) -> int:
             per_order["naive top-down grasp (experiment)"] = naive
     groups = len(labels_by_group)
     objs = len({g.split("__")[0] for g in labels_by_group})
-    lines = ["# Final orders of AS-ICP's pool, measured on labelled pools", "",
-             f"`{args.pool}`: {groups} groups of {objs} objects, every one of the 224 AS-ICP "
-             "candidates (planner seed 0) lift-and-shaken. Made by `python "
-             "studies/pool_ranking.py " + " ".join(argv or sys.argv[1:]) + "`.", "",
-             "## Models", ""] + model_rows(f, models, list(labels_by_group))  # fmt: skip
-    lines += ["", "## Top-1 success of each order", "",
-              "| order | top-1 | 95 % CI (objects) | − as-icp | − naive |",
-              "|---|---:|---|---|---|"]  # fmt: skip
+    lines = [
+        "# Final orders of AS-ICP's pool, measured on labelled pools",
+        "",
+        f"`{args.pool}`: {groups} groups of {objs} objects, every one of the 224 AS-ICP "
+        "candidates (planner seed 0) lift-and-shaken. Made by `python "
+        "studies/pool_ranking.py " + " ".join(argv or sys.argv[1:]) + "`.",
+        "",
+        "## Models",
+        "",
+    ] + model_rows(f, models, list(labels_by_group))
+    lines += [
+        "",
+        "## Top-1 success of each order",
+        "",
+        "| order | top-1 | 95 % CI (objects) | − as-icp | − naive |",
+        "|---|---:|---|---|---|",
+    ]
     ref = per_order["as-icp (plan order)"]
     naive = per_order.get("naive top-down grasp (experiment)")
     table = {}
@@ -249,8 +278,11 @@ def main(argv=None) -> int:
         m, lo, hi = bootstrap(res)
         d = paired(res, ref)
         dn = paired(res, naive) if naive else None
-        table[name] = {"top1": [m, lo, hi], "minus_as_icp": list(d),
-                       "minus_naive": list(dn) if dn else None}  # fmt: skip
+        table[name] = {
+            "top1": [m, lo, hi],
+            "minus_as_icp": list(d),
+            "minus_naive": list(dn) if dn else None,
+        }
         fmt_d = f"{d[0]:+.3f} ({d[1]:+.3f}..{d[2]:+.3f})"
         fmt_n = f"{dn[0]:+.3f} ({dn[1]:+.3f}..{dn[2]:+.3f})" if dn else "–"
         lines.append(f"| {name} | {m:.3f} | {lo:.3f}–{hi:.3f} | {fmt_d} | {fmt_n} |")

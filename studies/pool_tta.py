@@ -39,9 +39,15 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton products of quaternions ``(m, 4)`` (w, x, y, z)."""
     w1, x1, y1, z1 = a.T
     w2, x2, y2, z2 = b.T
-    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2],
-                    axis=1)  # fmt: skip
+    return np.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        axis=1,
+    )
 
 
 def averaged_energies(pool: Path, draws: int, seed: int = 123) -> dict[str, np.ndarray]:
@@ -64,8 +70,9 @@ def averaged_energies(pool: Path, draws: int, seed: int = 123) -> dict[str, np.n
                 axis /= np.linalg.norm(axis, axis=1, keepdims=True)
                 angle = np.radians(rng.normal(0.0, 4.0, len(t)))
                 dq = np.column_stack([np.cos(angle / 2), axis * np.sin(angle / 2)[:, None]])
-                acc += ebm.energy(None, np.hstack([t + dt, quat_mul(q, dq)]), widths,
-                                  features=feats)  # fmt: skip
+                acc += ebm.energy(
+                    None, np.hstack([t + dt, quat_mul(q, dq)]), widths, features=feats
+                )
             out[f"pose:{name}"].append(acc / draws)
             acc = np.zeros(len(t))
             count = ebm.config.get("object_points", OBJECT_POINTS)
@@ -101,27 +108,34 @@ def main(argv=None) -> int:
         return lambda r: (sum(norm01(r[k]) for k in keys), ~r["collision_free"])
 
     pair = ("frozen_hard", "ycb_round2")
-    orders = {"default (one evaluation, hard + round2)": [f"energy:{m}" for m in pair],
-              "pose-averaged": [f"pose:{m}" for m in pair],
-              "cloud-averaged": [f"cloud:{m}" for m in pair],
-              "one evaluation + cloud-averaged": [f"{k}:{m}" for k in ("energy", "cloud")
-                                                  for m in pair]}  # fmt: skip
+    orders = {
+        "default (one evaluation, hard + round2)": [f"energy:{m}" for m in pair],
+        "pose-averaged": [f"pose:{m}" for m in pair],
+        "cloud-averaged": [f"cloud:{m}" for m in pair],
+        "one evaluation + cloud-averaged": [f"{k}:{m}" for k in ("energy", "cloud") for m in pair],
+    }
     for m in MODELS:
         for kind in ("energy", "pose", "cloud"):
             orders[f"{m} alone, {kind}"] = [f"{kind}:{m}"]
     results = {name: top1(f, ensemble(keys)) for name, keys in orders.items()}
     ref = results["default (one evaluation, hard + round2)"]
-    lines = ["# Test-time averaging of the energy, on the validation pools", "",
-             f"Made by `python studies/pool_tta.py {' '.join(argv or sys.argv[1:])}`; "
-             f"{len(ref)} groups, {args.draws} draws per candidate.", "",
-             "| order | top-1 | 95 % CI (objects) | − default (paired) |", "|---|---:|---|---|"]
+    lines = [
+        "# Test-time averaging of the energy, on the validation pools",
+        "",
+        f"Made by `python studies/pool_tta.py {' '.join(argv or sys.argv[1:])}`; "
+        f"{len(ref)} groups, {args.draws} draws per candidate.",
+        "",
+        "| order | top-1 | 95 % CI (objects) | − default (paired) |",
+        "|---|---:|---|---|",
+    ]
     table = {}
     for name, res in results.items():
         m, lo, hi = bootstrap(res)
         d = paired(res, ref)
         table[name] = {"top1": [m, lo, hi], "minus_default": list(d)}
-        lines.append(f"| {name} | {m:.3f} | {lo:.3f}–{hi:.3f} | "
-                     f"{d[0]:+.3f} ({d[1]:+.3f}..{d[2]:+.3f}) |")  # fmt: skip
+        lines.append(
+            f"| {name} | {m:.3f} | {lo:.3f}–{hi:.3f} | {d[0]:+.3f} ({d[1]:+.3f}..{d[2]:+.3f}) |"
+        )
     (args.out / "README.md").write_text("\n".join(lines) + "\n")
     (args.out / "top1.json").write_text(json.dumps(table, indent=1))
     print("\n".join(lines))

@@ -54,9 +54,16 @@ def score_group(shard: dict, gripper, plan_model, rerank_model, third_model=None
     cam = shard["camera_pose"][:3, 3]
     centre = estimate_center(cloud, cam)
     run = _core.SteinIcp(
-        cloud, gripper, [len(gripper.widths) - 1], float(shard["table_z"]), centre.tolist(),
-        {"particles": 1, "iterations": 1}, 1, cam.tolist(), 0.01,
-    )  # fmt: skip
+        cloud,
+        gripper,
+        [len(gripper.widths) - 1],
+        float(shard["table_z"]),
+        centre.tolist(),
+        {"particles": 1, "iterations": 1},
+        1,
+        cam.tolist(),
+        0.01,
+    )
     out = {k: np.zeros(len(tq)) for k in FIELDS}
     for j in range(len(tq)):  # one at a time: rank() re-sorts its input
         k = int(np.argmin(np.abs(np.asarray(gripper.widths) - widths[j])))
@@ -166,12 +173,17 @@ def main() -> None:
         tops = [(g, order(g)[0]) for g in groups]
         hit = np.array([g["label"][i] for g, i in tops], float)
         reasons = collections.Counter(REASONS[g["reason"][i]] for g, i in tops)
-        results.append({
-            "order": name, "mean": hit.mean(), "train": hit[split == "train"].mean(),
-            "unseen": hit[split == "unseen"].mean(), "not_seen_by_third": hit[fair].mean(),
-            "top_strict_free": float(np.mean([g["collision_free"][i] for g, i in tops])),
-            "reasons": {r: reasons.get(r, 0) for r in REASONS},
-        })  # fmt: skip
+        results.append(
+            {
+                "order": name,
+                "mean": hit.mean(),
+                "train": hit[split == "train"].mean(),
+                "unseen": hit[split == "unseen"].mean(),
+                "not_seen_by_third": hit[fair].mean(),
+                "top_strict_free": float(np.mean([g["collision_free"][i] for g, i in tops])),
+                "reasons": {r: reasons.get(r, 0) for r in REASONS},
+            }
+        )
     summary = {
         "pool": str(args.pool),
         "groups": len(groups),
@@ -225,8 +237,13 @@ def markdown(s: dict) -> str:
             f"{r['not_seen_by_third']:.3f} | "
             f"{r['top_strict_free']:.2f} | {counts} |"
         )
-    lines += ["", "Object tolerance of the gate (table and occlusion parts fixed):", "",
-              "| tolerance (mm) | all |", "|---|---|"]  # fmt: skip
+    lines += [
+        "",
+        "Object tolerance of the gate (table and occlusion parts fixed):",
+        "",
+        "| tolerance (mm) | all |",
+        "|---|---|",
+    ]
     for r in s["object_tolerance_grid"]:
         lines.append(f"| {1000 * r['object_tolerance_m']:.0f} | {r['mean']:.3f} |")
     return "\n".join(lines) + "\n"

@@ -69,8 +69,20 @@ def test_depth_back_projection(tmp_path):
 
 
 def _plan(*args):
-    cmd = [sys.executable, "-m", "steingrasp.cli", "plan", *map(str, args), "--method", "as-icp",
-           "--particles", "4", "--iterations", "10", "-q"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "steingrasp.cli",
+        "plan",
+        *map(str, args),
+        "--method",
+        "as-icp",
+        "--particles",
+        "4",
+        "--iterations",
+        "10",
+        "-q",
+    ]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
 
 
@@ -80,8 +92,15 @@ def test_plan_from_a_camera_frame_cloud_and_a_depth_image(tmp_path):
     cam = (view.points - t[:3, 3]) @ t[:3, :3]
     np.save(tmp_path / "cam.npy", cam)
     pose = ",".join(f"{v:.17g}" for v in t.ravel())
-    out = _plan(tmp_path / "cam.npy", "--camera-pose", pose, "--table-z", view.table_z,
-                "-o", tmp_path / "g.json")  # fmt: skip
+    out = _plan(
+        tmp_path / "cam.npy",
+        "--camera-pose",
+        pose,
+        "--table-z",
+        view.table_z,
+        "-o",
+        tmp_path / "g.json",
+    )
     assert out.returncode in (0, 3), out.stderr
     g = json.loads((tmp_path / "g.json").read_text())
     np.testing.assert_allclose(g["meta"]["viewpoint"], t[:3, 3])  # the camera sees the object
@@ -98,8 +117,19 @@ def test_plan_from_a_camera_frame_cloud_and_a_depth_image(tmp_path):
     depth[v[ok], u[ok]] = cam[ok, 2]
     np.save(tmp_path / "d.npy", depth)
     np.save(tmp_path / "pose.npy", t)
-    out = _plan("--depth", tmp_path / "d.npy", "--intrinsics", fx, fy, cx, cy,
-                "--camera-pose", tmp_path / "pose.npy", "-o", tmp_path / "g2.json")  # fmt: skip
+    out = _plan(
+        "--depth",
+        tmp_path / "d.npy",
+        "--intrinsics",
+        fx,
+        fy,
+        cx,
+        cy,
+        "--camera-pose",
+        tmp_path / "pose.npy",
+        "-o",
+        tmp_path / "g2.json",
+    )
     assert out.returncode in (0, 3), out.stderr
     assert len(json.loads((tmp_path / "g2.json").read_text())["grasps"]) >= 1
     missing = _plan("--depth", tmp_path / "d.npy", "-o", tmp_path / "g3.json")

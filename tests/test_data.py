@@ -14,7 +14,7 @@ from steingrasp.data import (  # noqa: E402
     load_shard,
     load_shards,
     merge_shards,
-)  # fmt: skip
+)
 from steingrasp.data.shards import write_shard  # noqa: E402
 from steingrasp.ebm.pairs import VARIANTS, build_pairs, perturb  # noqa: E402
 from steingrasp.grasps import tq_from_pose  # noqa: E402
@@ -91,11 +91,18 @@ def synthetic_shard(tmp_path, i: int, rng) -> dict:
     poses[:, :3, 3] = cloud.mean(axis=0) + off + [0, 0, 0.1029]
     labels = np.arange(40) < 20
     arrays = {
-        "cloud": cloud.astype(np.float32), "object_pose": np.eye(4), "camera_pose": np.eye(4),
-        "table_z": np.float64(0.0), "poses": poses, "widths": np.full(40, 0.08),
-        "matching_errors": np.zeros(40), "collision_free": np.ones(40, bool), "labels": labels,
-        "reasons": np.where(labels, 5, 2).astype(np.int8), "seed": np.int64(0),
-    }  # fmt: skip
+        "cloud": cloud.astype(np.float32),
+        "object_pose": np.eye(4),
+        "camera_pose": np.eye(4),
+        "table_z": np.float64(0.0),
+        "poses": poses,
+        "widths": np.full(40, 0.08),
+        "matching_errors": np.zeros(40),
+        "collision_free": np.ones(40, bool),
+        "labels": labels,
+        "reasons": np.where(labels, 5, 2).astype(np.int8),
+        "seed": np.int64(0),
+    }
     group = {"object": f"obj{i}", "mesh": "", "yaw_deg": 0.0, "camera_height": 0.1, "index": 0}
     write_shard(tmp_path / f"g{i}.npz", arrays, {"group": group, "reasons": []})
     return load_shard(tmp_path / f"g{i}.npz")

@@ -46,8 +46,12 @@ def test_energy_gradient_matches_finite_differences(untrained):
     import copy
 
     # In double precision, so that central differences are accurate.
-    ebm = GraspEBM(copy.deepcopy(untrained.model).double(), untrained.gripper_points.numpy(),
-                   untrained.widths, untrained.config)  # fmt: skip
+    ebm = GraspEBM(
+        copy.deepcopy(untrained.model).double(),
+        untrained.gripper_points.numpy(),
+        untrained.widths,
+        untrained.config,
+    )
     cloud = np.random.default_rng(1).uniform(-0.03, 0.03, (200, 3))
     tq = random_tq(4)
     feats = ebm.object_features(cloud)
@@ -89,9 +93,12 @@ def test_training_lowers_the_loss_and_ranks_positives_first(tmp_path, gripper):
 
 def test_checkpoint_round_trip(tmp_path, untrained):
     path = save_model(
-        tmp_path / "m.safetensors", untrained.model, untrained.gripper_points.numpy(),
-        untrained.widths, {"gripper": "franka_panda"},
-    )  # fmt: skip
+        tmp_path / "m.safetensors",
+        untrained.model,
+        untrained.gripper_points.numpy(),
+        untrained.widths,
+        {"gripper": "franka_panda"},
+    )
     loaded = load_model(path)
     cloud = np.random.default_rng(2).uniform(-0.03, 0.03, (100, 3))
     tq = random_tq(5)
@@ -101,9 +108,12 @@ def test_checkpoint_round_trip(tmp_path, untrained):
 
 def test_bad_checkpoints_give_clear_errors(tmp_path, untrained):
     path = save_model(
-        tmp_path / "m.safetensors", untrained.model, untrained.gripper_points.numpy(),
-        untrained.widths, {},
-    )  # fmt: skip
+        tmp_path / "m.safetensors",
+        untrained.model,
+        untrained.gripper_points.numpy(),
+        untrained.widths,
+        {},
+    )
     with pytest.raises(FileNotFoundError):
         load_model(tmp_path / "missing.safetensors")
     corrupt = tmp_path / "c.safetensors"

@@ -16,14 +16,14 @@ from steingrasp.experiment.report import (  # noqa: E402
     bar,
     common_groups,
     summarise,
-)  # fmt: skip
+)
 from steingrasp.experiment.run import (  # noqa: E402
     ExperimentTask,
     load_task_shard,
     parse_method,
     run_experiment,
     tasks_for,
-)  # fmt: skip
+)
 from steingrasp.parallel import run_tasks  # noqa: E402
 from steingrasp.sim import REASONS  # noqa: E402
 
@@ -33,8 +33,9 @@ def test_quick_experiment_end_to_end(tmp_path):
     if model_paths("ycb_group")[0].is_file():
         methods.append("hybrid")
     out = tmp_path / "run"
-    rc = main(["experiment", "run", "--quick", "-q", "--methods", ",".join(methods),
-               "--out", str(out)])  # fmt: skip
+    rc = main(
+        ["experiment", "run", "--quick", "-q", "--methods", ",".join(methods), "--out", str(out)]
+    )
     assert rc == 0
     report = json.loads((out / "report.json").read_text())
     for name in ("report.md", "kde.png", "diversity.png"):
@@ -64,15 +65,36 @@ def test_quick_experiment_end_to_end(tmp_path):
         assert f"| {m} |" in md
     # Resuming does not redo finished tasks.
     before = {p.name: p.stat().st_mtime_ns for p in (out / "shards").iterdir()}
-    assert main(["experiment", "run", "--quick", "-q", "--methods", ",".join(methods),
-                 "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "experiment",
+                "run",
+                "--quick",
+                "-q",
+                "--methods",
+                ",".join(methods),
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert before == {p.name: p.stat().st_mtime_ns for p in (out / "shards").iterdir()}
 
 
 def _fake_shard(method: str, group: str, split: str, successes: list[bool]) -> dict:
-    records = [{"success": ok, "reason": "success" if ok else "missed", "plan_s": 0.1,
-                "timing_s": {}, "tcp": [0, 0, 0], "quaternion": [1, 0, 0, 0]}
-               for ok in successes]  # fmt: skip
+    records = [
+        {
+            "success": ok,
+            "reason": "success" if ok else "missed",
+            "plan_s": 0.1,
+            "timing_s": {},
+            "tcp": [0, 0, 0],
+            "quaternion": [1, 0, 0, 0],
+        }
+        for ok in successes
+    ]
     return {"method": method, "group_name": group, "split": split, "records": records}
 
 
@@ -125,8 +147,9 @@ def test_a_shard_short_of_seeds_is_extended_not_redone(tmp_path):
     assert [r["seed"] for r in shard["records"]] == [0, 1] and shard["seeds"] == 2
     assert shard["records"][0] == first[0]  # seed 0 kept, not planned again
     # Other planner parameters do not mix with the shard's: a clear error, the shard untouched.
-    other = run_experiment([task], tmp_path, seeds=3, plan_params={**params, "iterations": 5},
-                           progress=False)  # fmt: skip
+    other = run_experiment(
+        [task], tmp_path, seeds=3, plan_params={**params, "iterations": 5}, progress=False
+    )
     assert "planner parameters" in other["failed"][task.name]
     assert load_task_shard(path)["records"] == shard["records"]
 

@@ -18,9 +18,12 @@ def _grasps(n: int = 6, seed: int = 0) -> GraspSet:
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     return GraspSet(
         poses=pose_from_tq(rng.normal(scale=0.1, size=(n, 3)), q),
-        widths=rng.uniform(0.01, 0.08, n), scores=np.linspace(1, 0, n),
-        matching_errors=np.zeros(n), collision_free=np.ones(n, bool), energies=None,
-    )  # fmt: skip
+        widths=rng.uniform(0.01, 0.08, n),
+        scores=np.linspace(1, 0, n),
+        matching_errors=np.zeros(n),
+        collision_free=np.ones(n, bool),
+        energies=None,
+    )
 
 
 def test_graspnet_there_and_back():

@@ -250,13 +250,26 @@ def test_file_layout_and_nulls(tmp_path):
     d = json.loads(text)
     assert d["format"] == GRASP_FORMAT == "steingrasp.grasps/1"
     assert set(d) == {
-        "format", "frame", "gripper", "method", "seed", "grasps", "timing_s", "meta",
-    }  # fmt: skip
+        "format",
+        "frame",
+        "gripper",
+        "method",
+        "seed",
+        "grasps",
+        "timing_s",
+        "meta",
+    }
     assert d["seed"] is None
     g = d["grasps"][1]
     assert set(g) == {
-        "pose", "tcp", "width", "score", "matching_error", "energy", "collision_free",
-    }  # fmt: skip
+        "pose",
+        "tcp",
+        "width",
+        "score",
+        "matching_error",
+        "energy",
+        "collision_free",
+    }
     assert g["matching_error"] is None and g["energy"] is None
     assert isinstance(g["collision_free"], bool)
     assert np.array(g["pose"]).shape == (4, 4)

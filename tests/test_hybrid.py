@@ -38,9 +38,13 @@ def soup_view() -> View:
 def stand_in_run(view: View, iterations: int = 60):
     gripper = load_gripper("franka_panda")
     run = _core.SteinIcp(
-        steingrasp.planning.prepare_cloud(view.points), gripper, [6], view.table_z, None,
+        steingrasp.planning.prepare_cloud(view.points),
+        gripper,
+        [6],
+        view.table_z,
+        None,
         {"particles": 16, "iterations": iterations, "seed": 3},
-    )  # fmt: skip
+    )
     return run, np.asarray(gripper.tcp)
 
 
@@ -89,14 +93,25 @@ def test_unknown_method_lists_the_learned_ones():
 @pytest.mark.parametrize("method", LEARNED)
 def test_learned_methods_flag_collisions_truthfully(method):
     view = soup_view()
-    g = steingrasp.plan(view.points, method=method, table_z=view.table_z,
-                        viewpoint=view.camera_pose[:3, 3], iterations=40)  # fmt: skip
+    g = steingrasp.plan(
+        view.points,
+        method=method,
+        table_z=view.table_z,
+        viewpoint=view.camera_pose[:3, 3],
+        iterations=40,
+    )
     assert g.method == method and g.energies is not None and np.isfinite(g.energies).all()
     free = g[g.collision_free]
     # The plain hybrids may end with no free particle (the energy pulls into the object); the
     # methods with AS-ICP's grasps in their pool have free grasps on this view.
-    pooled = ("hybrid-metrics", "hybrid+fallback", "hybrid+cost+fallback", "hybrid+rerank",
-              "hybrid+rerank3", "as-icp+ebm")  # fmt: skip
+    pooled = (
+        "hybrid-metrics",
+        "hybrid+fallback",
+        "hybrid+cost+fallback",
+        "hybrid+rerank",
+        "hybrid+rerank3",
+        "as-icp+ebm",
+    )
     if method in pooled:
         assert len(free) >= 1
     cloud = steingrasp.planning.prepare_cloud(view.points)
@@ -115,8 +130,9 @@ def test_learned_methods_flag_collisions_truthfully(method):
 @needs_model
 def test_pool_rank_reorders_as_icp_by_the_ensemble():
     view = soup_view()
-    kw = dict(table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], iterations=20,
-              particles=4, seed=3)  # fmt: skip
+    kw = dict(
+        table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], iterations=20, particles=4, seed=3
+    )
     base = steingrasp.plan(view.points, method="as-icp", **kw)
     ens = steingrasp.plan(view.points, method="as-icp+ebm", **kw)
     key = lambda g: sorted(map(tuple, np.round(g.poses.reshape(len(g), -1), 12)))  # noqa: E731
@@ -128,22 +144,29 @@ def test_pool_rank_reorders_as_icp_by_the_ensemble():
     cloud = steingrasp.planning.prepare_cloud(view.points)
     t, q = steingrasp.grasps.tq_from_pose(ens.poses)
     tq = np.hstack([t, q])
-    mean = sum(w * _norm01(get_core_model(m)[0].energy(cloud, tq, ens.widths))
-               for m, w in POOL_MODELS) / sum(w for _, w in POOL_MODELS)  # fmt: skip
+    mean = sum(
+        w * _norm01(get_core_model(m)[0].energy(cloud, tq, ens.widths)) for m, w in POOL_MODELS
+    ) / sum(w for _, w in POOL_MODELS)
     free = ens.collision_free
     assert not np.any(np.diff(free.astype(int)) > 0)
     assert np.all(np.diff(mean[free]) >= -1e-9) and np.all(np.diff(mean[~free]) >= -1e-9)
     one = steingrasp.plan(view.points, method="as-icp+ebm", model="ycb_group", **kw)
-    e = get_core_model("ycb_group")[0].energy(cloud, np.hstack(
-        steingrasp.grasps.tq_from_pose(one.poses)), one.widths)  # fmt: skip
+    e = get_core_model("ycb_group")[0].energy(
+        cloud, np.hstack(steingrasp.grasps.tq_from_pose(one.poses)), one.widths
+    )
     assert np.all(np.diff(e[one.collision_free]) >= -1e-9)
 
 
 @needs_model
 def test_hybrid_is_deterministic():
     view = soup_view()
-    kw = dict(method="hybrid", table_z=view.table_z, viewpoint=view.camera_pose[:3, 3],
-              iterations=20, seed=5)  # fmt: skip
+    kw = dict(
+        method="hybrid",
+        table_z=view.table_z,
+        viewpoint=view.camera_pose[:3, 3],
+        iterations=20,
+        seed=5,
+    )
     a, b = steingrasp.plan(view.points, **kw), steingrasp.plan(view.points, **kw)
     assert np.array_equal(a.poses, b.poses) and np.array_equal(a.energies, b.energies)
 
@@ -151,8 +174,13 @@ def test_hybrid_is_deterministic():
 @needs_model
 def test_collision_free_grasps_are_ordered_by_energy():
     view = soup_view()
-    g = steingrasp.plan(view.points, method="hybrid", table_z=view.table_z,
-                        viewpoint=view.camera_pose[:3, 3], iterations=20)  # fmt: skip
+    g = steingrasp.plan(
+        view.points,
+        method="hybrid",
+        table_z=view.table_z,
+        viewpoint=view.camera_pose[:3, 3],
+        iterations=20,
+    )
     free = g[g.collision_free]
     assert np.all(np.diff(free.energies) >= 0)  # ERROR_WEIGHT = 0: the energy alone
 
@@ -163,17 +191,25 @@ def test_collision_free_grasps_are_ordered_by_energy():
 def test_bad_hybrid_weights_are_clear_errors(name, value):
     view = soup_view()
     with pytest.raises(ValueError, match=name):
-        steingrasp.plan(view.points, method="hybrid", table_z=view.table_z, iterations=2,
-                        **{name: value})  # fmt: skip
+        steingrasp.plan(
+            view.points, method="hybrid", table_z=view.table_z, iterations=2, **{name: value}
+        )
 
 
 @needs_model
 def small_plan(method: str, **extra):
     """A short plan (4 particles, 10 iterations, seed 2) on the soup-can view."""
     view = soup_view()
-    return steingrasp.plan(view.points, method=method, table_z=view.table_z,
-                           viewpoint=view.camera_pose[:3, 3], iterations=10, particles=4, seed=2,
-                           **extra)  # fmt: skip
+    return steingrasp.plan(
+        view.points,
+        method=method,
+        table_z=view.table_z,
+        viewpoint=view.camera_pose[:3, 3],
+        iterations=10,
+        particles=4,
+        seed=2,
+        **extra,
+    )
 
 
 def pose_set(g) -> list:

@@ -316,8 +316,15 @@ def test_pcd_binary_compressed_written_by_pypcd4(tmp_path, cloud):
     with_holes = xyz.copy()
     with_holes[::7] = np.nan  # organized clouds mark missing pixels with NaN
     intensity = np.arange(len(xyz), dtype=np.float32)
-    _write_compressed_pcd(path, {"x": with_holes[:, 0], "intensity": intensity,
-                                 "y": with_holes[:, 1], "z": with_holes[:, 2]})  # fmt: skip
+    _write_compressed_pcd(
+        path,
+        {
+            "x": with_holes[:, 0],
+            "intensity": intensity,
+            "y": with_holes[:, 1],
+            "z": with_holes[:, 2],
+        },
+    )
     assert b"DATA binary_compressed" in path.read_bytes()[:400]
     loaded = load_cloud(path)
     keep = ~np.isnan(with_holes).any(axis=1)

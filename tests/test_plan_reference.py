@@ -43,8 +43,13 @@ def test_a_seed_plans_what_it_planned_when_recorded(method):
         pytest.fail(f"{method} has no recorded reference; record it (see the module docstring)")
     now = planned(method)
     for field, value in now.items():
-        np.testing.assert_allclose(value, reference[f"{method}/{field}"], rtol=1e-6, atol=1e-7,
-                                   err_msg=f"{method}: {field}")  # fmt: skip
+        np.testing.assert_allclose(
+            value,
+            reference[f"{method}/{field}"],
+            rtol=1e-6,
+            atol=1e-7,
+            err_msg=f"{method}: {field}",
+        )
 
 
 if __name__ == "__main__":

@@ -278,8 +278,11 @@ def test_points_on_the_closing_line_are_counted_and_can_be_required():
             params = {"particles": 1, "min_points_on_line": need, "closing_line_radius": 0.003}
             run = _core.SteinIcp(cloud, g, [6], None, None, params)
             r = run.rank(pose, [6])
-            counts[name, need] = (int(r["points_in_grasp"][0]), int(r["points_on_line"][0]),
-                                  bool(r["holds"][0]))  # fmt: skip
+            counts[name, need] = (
+                int(r["points_in_grasp"][0]),
+                int(r["points_on_line"][0]),
+                bool(r["holds"][0]),
+            )
     assert counts["centre", 0][:2] == (125, 125) and counts["centre", 10][2]
     assert counts["corner", 0][0] == 125 and counts["corner", 0][1] == 0
     assert counts["corner", 0][2] and not counts["corner", 10][2]
@@ -310,7 +313,10 @@ def test_every_method_takes_one_plan_request():
     from steingrasp.methods import METHODS, PlanRequest
 
     for name, planner in METHODS.items():
-        params = [p for p in inspect.signature(planner).parameters.values()
-                  if p.kind is p.POSITIONAL_OR_KEYWORD and p.default is p.empty]  # fmt: skip
+        params = [
+            p
+            for p in inspect.signature(planner).parameters.values()
+            if p.kind is p.POSITIONAL_OR_KEYWORD and p.default is p.empty
+        ]
         assert len(params) == 1, name
         assert params[0].annotation in (PlanRequest, "PlanRequest"), name

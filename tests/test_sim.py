@@ -241,8 +241,11 @@ def test_render_trial_writes_a_contact_sheet(narrow_box, tmp_path):
     env = {**os.environ, "MUJOCO_GL": "egl"}
     r = subprocess.run(
         [sys.executable, "-c", code, narrow_box, str(png), os.path.dirname(__file__)],
-        env=env, capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     if r.returncode != 0:
         pytest.skip(f"no offscreen OpenGL (MUJOCO_GL=egl): {r.stderr.strip()[-200:]}")
     assert r.stdout.strip().endswith("success")

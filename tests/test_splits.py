@@ -132,8 +132,11 @@ def test_evaluation_views_follow_the_protocol():
     assert [g.object for g in groups].count("pb_000") == 4
     assert [g.object for g in groups].count("025_mug") == 8
     assert {(g.yaw_deg, g.camera_height) for g in groups if g.object == "pb_000"} == {
-        (0.0, 0.1), (90.0, 0.7), (180.0, 0.1), (270.0, 0.7),
-    }  # fmt: skip
+        (0.0, 0.1),
+        (90.0, 0.7),
+        (180.0, 0.1),
+        (270.0, 0.7),
+    }
     assert all(g.noise_std == EVAL_NOISE and g.dropout == EVAL_DROPOUT for g in groups)
     view = groups[0].view()
     again = groups[0].view()
@@ -156,11 +159,17 @@ def test_drop_pixels_checks_its_fraction():
 
 def _shard(method, obj, group, successes, split="test"):
     return {
-        "format": "steingrasp.experiment/1", "method": method, "object": obj, "split": split,
-        "group_name": group, "seeds": len(successes),
-        "records": [{"seed": i, "success": bool(s), "reason": "success" if s else "missed"}
-                    for i, s in enumerate(successes)],
-    }  # fmt: skip
+        "format": "steingrasp.experiment/1",
+        "method": method,
+        "object": obj,
+        "split": split,
+        "group_name": group,
+        "seeds": len(successes),
+        "records": [
+            {"seed": i, "success": bool(s), "reason": "success" if s else "missed"}
+            for i, s in enumerate(successes)
+        ],
+    }
 
 
 def test_split_report_pairs_groups_and_bootstraps_over_objects():
@@ -212,9 +221,11 @@ def test_the_demo_prints_the_released_defaults_test_split_rate():
     report = "reports/test_v2/ten_seeds/split_report.json"
     assert report in demo
     script = str(root / "scripts" / "test_split_rate.py")
-    out = subprocess.run([sys.executable, script, str(root / report)], capture_output=True,
-                         text=True, check=True)  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, script, str(root / report)], capture_output=True, text=True, check=True
+    )
     assert "frozen test split" in out.stdout and "% of trials" in out.stdout
-    bad = subprocess.run([sys.executable, script, str(root / "missing.json")],
-                         capture_output=True, text=True)  # fmt: skip
+    bad = subprocess.run(
+        [sys.executable, script, str(root / "missing.json")], capture_output=True, text=True
+    )
     assert bad.returncode == 1 and "no test-split result" in bad.stderr

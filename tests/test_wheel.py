@@ -25,8 +25,9 @@ pytestmark = pytest.mark.slow
 
 
 def run(cmd, cwd=None, env=None, timeout=1800) -> subprocess.CompletedProcess:
-    out = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True,
-                         text=True, timeout=timeout)  # fmt: skip
+    out = subprocess.run(
+        [str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+    )
     assert out.returncode == 0, f"{cmd}: {out.stdout[-2000:]}\n{out.stderr[-4000:]}"
     return out
 
@@ -47,8 +48,14 @@ def test_the_wheel_plans_on_its_own(wheel, tmp_path):
     py = venv / "bin" / "python"
     run([py, "-m", "pip", "install", "--quiet", wheel])
     # Only the plain dependencies: no torch, no MuJoCo, no trimesh.
-    probe = run([py, "-c", "import importlib.util as u; print([m for m in "
-                 "('torch', 'mujoco', 'trimesh', 'safetensors') if u.find_spec(m)])"])  # fmt: skip
+    probe = run(
+        [
+            py,
+            "-c",
+            "import importlib.util as u; print([m for m in "
+            "('torch', 'mujoco', 'trimesh', 'safetensors') if u.find_spec(m)])",
+        ]
+    )
     assert probe.stdout.strip() == "[]"
     work = tmp_path / "elsewhere"
     work.mkdir()
@@ -65,6 +72,7 @@ def test_the_wheel_plans_on_its_own(wheel, tmp_path):
         run([exe, "plan", cloud, "-o", "h.json", "-q", "--method", method], cwd=work, env=env)
         assert json.loads((work / "h.json").read_text())["method"] == method
     # The package's own assets, not the checkout's.
-    where = run([py, "-c", "from steingrasp.assets import asset_dir; print(asset_dir())"],
-                cwd=work, env=env)  # fmt: skip
+    where = run(
+        [py, "-c", "from steingrasp.assets import asset_dir; print(asset_dir())"], cwd=work, env=env
+    )
     assert str(venv) in where.stdout

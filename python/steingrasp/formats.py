@@ -136,7 +136,7 @@ def to_posearray(grasps: GraspSet, frame: str = "hand", frame_id: str = "world")
                     "y": float(r[2]),
                     "z": float(r[3]),
                     "w": float(r[0]),
-                },  # fmt: skip
+                },
             }
             for p, r in zip(t, q, strict=True)
         ],
@@ -168,11 +168,16 @@ def from_posearray(d: dict, gripper: str | None = None) -> GraspSet:
         poses[:, :3, 3] -= np.einsum("nij,j->ni", poses[:, :3, :3], tcp_local)
     widths = np.asarray(d.get("widths", np.full(n, 0.08)), dtype=float)
     return GraspSet(
-        poses=poses, widths=widths, scores=np.asarray(d.get("scores", np.zeros(n)), dtype=float),
-        matching_errors=np.full(n, np.nan), collision_free=np.zeros(n, dtype=bool),
-        energies=None, gripper=gripper or DEFAULT_GRIPPER, method="posearray",
+        poses=poses,
+        widths=widths,
+        scores=np.asarray(d.get("scores", np.zeros(n)), dtype=float),
+        matching_errors=np.full(n, np.nan),
+        collision_free=np.zeros(n, dtype=bool),
+        energies=None,
+        gripper=gripper or DEFAULT_GRIPPER,
+        method="posearray",
         tcp_local=tcp_local,
-    )  # fmt: skip
+    )
 
 
 def save_grasps(grasps: GraspSet, path, fmt: str = "json", frame: str = "hand") -> Path:

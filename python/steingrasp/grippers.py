@@ -52,9 +52,11 @@ def _load(path: str) -> tuple[_core.Gripper, dict]:
     # Grids shipped beside the description (keyed by its hash, so a changed description never
     # reads stale ones) spare the first plan their ~1.5 s build; else the user's cache.
     shipped = Path(path).parent / f"sdf-{digest}.bin"
-    cache = shipped if shipped.is_file() else (
-        cache_dir() / f"sdf-{description.get('name', 'gripper')}-{digest}.bin"
-    )  # fmt: skip
+    cache = (
+        shipped
+        if shipped.is_file()
+        else (cache_dir() / f"sdf-{description.get('name', 'gripper')}-{digest}.bin")
+    )
     return _core.Gripper(path, str(cache)), description
 
 

@@ -16,8 +16,12 @@ from pathlib import Path
 import numpy as np
 
 __all__ = [
-    "SUPPORTED_CLOUD_EXTENSIONS", "as_cloud", "atomic_write", "load_cloud", "save_cloud",
-]  # fmt: skip
+    "SUPPORTED_CLOUD_EXTENSIONS",
+    "as_cloud",
+    "atomic_write",
+    "load_cloud",
+    "save_cloud",
+]
 
 #: File extensions understood by :func:`load_cloud` and :func:`save_cloud` (lower case).
 SUPPORTED_CLOUD_EXTENSIONS = (".ply", ".pcd", ".npy", ".npz", ".xyz", ".txt")

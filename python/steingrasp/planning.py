@@ -173,8 +173,17 @@ def plan(
     t1 = time.perf_counter()
     core_params = {"particles": int(particles), "iterations": int(iterations), "seed": int(seed)}
     core_params.update(params)
-    request = PlanRequest(pts, model, table, centroid, viewpoint, core_params, threads,
-                          bool(progress), float(occlusion_tolerance))  # fmt: skip
+    request = PlanRequest(
+        pts,
+        model,
+        table,
+        centroid,
+        viewpoint,
+        core_params,
+        threads,
+        bool(progress),
+        float(occlusion_tolerance),
+    )
     result, timing = METHODS[method](request)
     grasps = _to_grasp_set(result, model, method, seed, core_params)
     grasps.timing_s = {"prepare_s": t1 - t0, **timing, "total_s": time.perf_counter() - t0}

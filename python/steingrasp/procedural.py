@@ -282,8 +282,9 @@ def prepare(name: str) -> Prepared:
     try:
         hulls, scale, sums, factor = _prepare_geometry(name)
     except ValueError as e:  # a broken source mesh: recorded as dropped, not raised
-        prep = Prepared(name, "", f"broken source mesh ({e})", 0.0, 0.0, 0.0, 0.0, 0.0,
-                        [0.0, 0.0, 0.0], 0.0, 0)  # fmt: skip
+        prep = Prepared(
+            name, "", f"broken source mesh ({e})", 0.0, 0.0, 0.0, 0.0, 0.0, [0.0, 0.0, 0.0], 0.0, 0
+        )
         _write_record(folder, sums, prep)
         return prep
     verts = np.vstack([h.vertices for h in hulls])
@@ -304,10 +305,18 @@ def prepare(name: str) -> Prepared:
         {"mesh_sha256": digest, "source": f"{SOURCE} convex pieces (no CoACD)"},
     )
     prep = Prepared(
-        name=name, mesh=str(mesh_path), dropped=dropped, mass_kg=mass, density=density,
-        volume_m3=volume, urdf_scale=scale, horizontal_scale=factor,
-        extents=[float(x) for x in extents], footprint=float(footprint), pieces=len(hulls),
-    )  # fmt: skip
+        name=name,
+        mesh=str(mesh_path),
+        dropped=dropped,
+        mass_kg=mass,
+        density=density,
+        volume_m3=volume,
+        urdf_scale=scale,
+        horizontal_scale=factor,
+        extents=[float(x) for x in extents],
+        footprint=float(footprint),
+        pieces=len(hulls),
+    )
     _write_record(folder, sums, prep)
     return prep
 

@@ -161,9 +161,16 @@ def antipodal(points, viewpoint, tcp_local, max_width, seed: int = 0) -> list[np
 
 
 def proposals(
-    points, table_z: float, centre, viewpoint, tcp_local, fingertip_z: float,
-    max_width: float, half_pad: float = 0.0085, seed: int = 0,
-) -> np.ndarray:  # fmt: skip
+    points,
+    table_z: float,
+    centre,
+    viewpoint,
+    tcp_local,
+    fingertip_z: float,
+    max_width: float,
+    half_pad: float = 0.0085,
+    seed: int = 0,
+) -> np.ndarray:
     """All heuristic proposals as hand poses ``(m, 4, 4)``, world frame.
 
     Parameters

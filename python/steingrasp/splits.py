@@ -133,10 +133,18 @@ def evaluation_groups(names: list[str]) -> list[Group]:
         else:
             views = [(y, h) for y in DEFAULT_YAWS_DEG for h in DEFAULT_CAMERA_HEIGHTS]
         for i, (yaw, height) in enumerate(views):
-            out.append(Group(
-                name, mesh, float(yaw), float(height), i, noise_std=EVAL_NOISE,
-                dropout=EVAL_DROPOUT, seed=_seed(name, i, "eval"),
-            ))  # fmt: skip
+            out.append(
+                Group(
+                    name,
+                    mesh,
+                    float(yaw),
+                    float(height),
+                    i,
+                    noise_std=EVAL_NOISE,
+                    dropout=EVAL_DROPOUT,
+                    seed=_seed(name, i, "eval"),
+                )
+            )
     return out
 
 
@@ -149,10 +157,18 @@ def training_groups(names: list[str], views_per_object: int, seed: int = 0) -> l
         for name in names:
             rng = seeded_rng(name, i, seed, "train-view")
             draw = {k: float(rng.uniform(*r)) for k, r in TRAIN_VIEW_RANGES.items()}
-            out.append(Group(
-                name, str(object_mesh(name)), draw["yaw_deg"], draw["camera_height"], i,
-                distance=draw["distance"], noise_std=draw["noise_std"],
-                dropout=draw["dropout"], seed=_seed(name, i, seed, "train-noise"),
-                label=f"s{seed}v{i:02d}",
-            ))  # fmt: skip
+            out.append(
+                Group(
+                    name,
+                    str(object_mesh(name)),
+                    draw["yaw_deg"],
+                    draw["camera_height"],
+                    i,
+                    distance=draw["distance"],
+                    noise_std=draw["noise_std"],
+                    dropout=draw["dropout"],
+                    seed=_seed(name, i, seed, "train-noise"),
+                    label=f"s{seed}v{i:02d}",
+                )
+            )
     return out

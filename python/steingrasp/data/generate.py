@@ -214,7 +214,14 @@ def generate(
         json.dumps({"plan_params": params, "seed": seed, "groups": len(groups)}, indent=1)
     )
     result = run_tasks(
-        generate_group, todo, (out, params, seed), name=lambda g: g.name, workers=workers,
-        executor=executor, progress=progress, desc="groups", unit="group",
-    )  # fmt: skip
+        generate_group,
+        todo,
+        (out, params, seed),
+        name=lambda g: g.name,
+        workers=workers,
+        executor=executor,
+        progress=progress,
+        desc="groups",
+        unit="group",
+    )
     return {**result, "skipped": skipped}

@@ -36,9 +36,19 @@ from ..io import atomic_write
 #: Format tag stored in every shard's ``meta``.
 SHARD_FORMAT = "steingrasp.shard/1"
 _ARRAYS = (
-    "cloud", "object_pose", "camera_pose", "table_z", "poses", "widths", "matching_errors",
-    "collision_free", "labels", "reasons", "seed", "meta",
-)  # fmt: skip
+    "cloud",
+    "object_pose",
+    "camera_pose",
+    "table_z",
+    "poses",
+    "widths",
+    "matching_errors",
+    "collision_free",
+    "labels",
+    "reasons",
+    "seed",
+    "meta",
+)
 
 
 def write_shard(path: Path, arrays: dict, meta: dict) -> Path:
@@ -116,8 +126,12 @@ def merge_shards(shards: list[dict]) -> list[dict]:
     merged: dict[tuple, dict] = {}
     for shard in shards:
         g = shard["meta"]["group"]
-        key = (g["object"], round(float(g["yaw_deg"]), 3), round(float(g["camera_height"]), 3),
-               g.get("label", ""))  # fmt: skip
+        key = (
+            g["object"],
+            round(float(g["yaw_deg"]), 3),
+            round(float(g["camera_height"]), 3),
+            g.get("label", ""),
+        )
         if key not in merged:
             merged[key] = {**shard, "meta": {**shard["meta"], "merged": 1}}
             continue

@@ -8,9 +8,23 @@ import numpy as np
 #: Sixteen qualitative colours that no two methods share: Okabe–Ito's eight (safe for colour-blind
 #: readers), then eight of matplotlib's tab20 darks that are not near any of them.
 PALETTE = (
-    "#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000",
-    "#8c564b", "#7f7f7f", "#bcbd22", "#9467bd", "#17becf", "#e377c2", "#2ca02c", "#d62728",
-)  # fmt: skip
+    "#0072B2",
+    "#E69F00",
+    "#009E73",
+    "#D55E00",
+    "#CC79A7",
+    "#56B4E9",
+    "#F0E442",
+    "#000000",
+    "#8c564b",
+    "#7f7f7f",
+    "#bcbd22",
+    "#9467bd",
+    "#17becf",
+    "#e377c2",
+    "#2ca02c",
+    "#d62728",
+)
 
 
 def canonical_methods() -> list[str]:

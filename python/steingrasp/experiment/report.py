@@ -134,14 +134,21 @@ def bar(summary: dict, shards: list[dict]) -> dict:
             continue
         rates = s["group_rates"]
         both = [g for g in rates if split.get(g) == "unseen" and g in base]
-        row = {"overall": s["mean"], "overall_ci": bootstrap_ci(list(rates.values())),
-               "meets_overall": s["mean"] >= BAR_OVERALL}  # fmt: skip
+        row = {
+            "overall": s["mean"],
+            "overall_ci": bootstrap_ci(list(rates.values())),
+            "meets_overall": s["mean"] >= BAR_OVERALL,
+        }
         if both:
             mine = float(np.mean([rates[g] for g in both]))
             theirs = float(np.mean([base[g] for g in both]))
-            row |= {"unseen": mine, "as_icp_unseen": theirs, "unseen_groups": len(both),
-                    "unseen_gain_ci": bootstrap_ci([rates[g] - base[g] for g in both]),
-                    "meets_unseen": mine - theirs >= BAR_UNSEEN_MARGIN}  # fmt: skip
+            row |= {
+                "unseen": mine,
+                "as_icp_unseen": theirs,
+                "unseen_groups": len(both),
+                "unseen_gain_ci": bootstrap_ci([rates[g] - base[g] for g in both]),
+                "meets_unseen": mine - theirs >= BAR_UNSEEN_MARGIN,
+            }
         out[m] = row
     return out
 
@@ -149,8 +156,9 @@ def bar(summary: dict, shards: list[dict]) -> dict:
 def _nanmean_pairs(pairs) -> list[float]:
     """Column means of (translation, rotation) pairs ignoring NaN; NaN when none is finite."""
     a = np.array(pairs, float).reshape(-1, 2)
-    return [float(np.nanmean(a[:, i])) if np.isfinite(a[:, i]).any() else float("nan")
-            for i in (0, 1)]  # fmt: skip
+    return [
+        float(np.nanmean(a[:, i])) if np.isfinite(a[:, i]).any() else float("nan") for i in (0, 1)
+    ]
 
 
 def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: Path) -> str:
@@ -178,19 +186,29 @@ def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: P
             + f" | {fmt(sp.get('train'))} | {fmt(sp.get('unseen'))} | {fmt(sp.get('bundled'))} |"
         )
     if any(s["groups"] > common["groups"] for s in summary.values()):
-        lines += ["", f"## On the {common['groups']} groups every method ran", "",
-                  "| method | mean | seen | unseen |", "|---|---:|---:|---:|"]  # fmt: skip
+        lines += [
+            "",
+            f"## On the {common['groups']} groups every method ran",
+            "",
+            "| method | mean | seen | unseen |",
+            "|---|---:|---:|---:|",
+        ]
         for m, c in common["methods"].items():
             sp = c["by_split"]
-            lines.append(f"| {m} | {fmt(c['mean'])} | {fmt(sp.get('train'))} | "
-                         f"{fmt(sp.get('unseen'))} |")  # fmt: skip
+            lines.append(
+                f"| {m} | {fmt(c['mean'])} | {fmt(sp.get('train'))} | {fmt(sp.get('unseen'))} |"
+            )
     if bars:
-        lines += ["", f"## The bar: overall ≥ {BAR_OVERALL:.2f}, unseen ≥ AS-ICP + "
-                  f"{BAR_UNSEEN_MARGIN:.2f}", "",
-                  "Intervals: 95 % bootstrap over groups (the unseen gain paired by group).", "",
-                  "| method | overall | 95 % | met | unseen | AS-ICP unseen (same groups) | "
-                  "gain 95 % | met |",
-                  "|---|---:|---|---|---:|---:|---|---|"]  # fmt: skip
+        lines += [
+            "",
+            f"## The bar: overall ≥ {BAR_OVERALL:.2f}, unseen ≥ AS-ICP + {BAR_UNSEEN_MARGIN:.2f}",
+            "",
+            "Intervals: 95 % bootstrap over groups (the unseen gain paired by group).",
+            "",
+            "| method | overall | 95 % | met | unseen | AS-ICP unseen (same groups) | "
+            "gain 95 % | met |",
+            "|---|---:|---|---|---:|---:|---|---|",
+        ]
 
         def interval(ci):
             return "–" if ci is None else f"{fmt(ci[0])}–{fmt(ci[1])}"
@@ -203,23 +221,42 @@ def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: P
                 f"{fmt(b.get('as_icp_unseen'))} | {interval(b.get('unseen_gain_ci'))} | "
                 f"{yes[b.get('meets_unseen')]} |"
             )
-    lines += ["", "## Timing (median per plan, seconds)", "", "| method | plan | stages |",
-              "|---|---:|---|"]  # fmt: skip
+    lines += [
+        "",
+        "## Timing (median per plan, seconds)",
+        "",
+        "| method | plan | stages |",
+        "|---|---:|---|",
+    ]
     for m, s in summary.items():
         st = ", ".join(f"{k} {v:.3f}" for k, v in s["stage_s_median"].items())
         lines.append(f"| {m} | {s['plan_s_median']:.3f} | {st} |")
-    lines += ["", "## Grasp diversity (translation m, rotation °)", "",
-              "| method | attempted | successful |", "|---|---|---|"]  # fmt: skip
+    lines += [
+        "",
+        "## Grasp diversity (translation m, rotation °)",
+        "",
+        "| method | attempted | successful |",
+        "|---|---|---|",
+    ]
     for m, s in summary.items():
         a, b = s["diversity_attempted"], s["diversity_successful"]
         lines.append(f"| {m} | {fmt(a[0])} m, {fmt(a[1])}° | {fmt(b[0])} m, {fmt(b[1])}° |")
-    lines += ["", "## Outcomes of the executed grasps", "",
-              "| method | " + " | ".join(REASONS) + " |",
-              "|---|" + "---:|" * len(REASONS)]  # fmt: skip
+    lines += [
+        "",
+        "## Outcomes of the executed grasps",
+        "",
+        "| method | " + " | ".join(REASONS) + " |",
+        "|---|" + "---:|" * len(REASONS),
+    ]
     for m, s in summary.items():
         lines.append(f"| {m} | " + " | ".join(str(s["reasons"][r]) for r in REASONS) + " |")
-    lines += ["", "![KDE of group success rates](kde.png)", "",
-              "![Grasp diversity](diversity.png)", ""]  # fmt: skip
+    lines += [
+        "",
+        "![KDE of group success rates](kde.png)",
+        "",
+        "![Grasp diversity](diversity.png)",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -233,8 +270,12 @@ def _figures(summary: dict, out: Path) -> None:
     colors = method_colors(summary)
     fig, ax = plt.subplots(figsize=(8.5, 4), constrained_layout=True)
     for m, s in summary.items():
-        ax.plot(grid, bounded_kde(list(s["group_rates"].values()), grid), color=colors[m],
-                label=f"{m} (mean {s['mean']:.2f})")  # fmt: skip
+        ax.plot(
+            grid,
+            bounded_kde(list(s["group_rates"].values()), grid),
+            color=colors[m],
+            label=f"{m} (mean {s['mean']:.2f})",
+        )
     ax.set_xlim(0.0, 1.0)
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel("group success rate")
@@ -248,8 +289,9 @@ def _figures(summary: dict, out: Path) -> None:
         c = colors[m]
         ax.scatter(*s["diversity_attempted"], marker="o", color=c, label=f"{m} attempted")
         if np.isfinite(s["diversity_successful"]).all():
-            ax.scatter(*s["diversity_successful"], marker="*", s=120, color=c,
-                       label=f"{m} successful")  # fmt: skip
+            ax.scatter(
+                *s["diversity_successful"], marker="*", s=120, color=c, label=f"{m} successful"
+            )
     ax.set_xlabel("translation diversity (mean TCP std per axis, m)")
     ax.set_ylabel("rotation diversity (mean pairwise angle, °)")
     legend_outside(ax, fontsize=7)

@@ -20,10 +20,20 @@ from ..io import atomic_write
 
 #: Methods of the experiment: the naive baseline and the planner's methods.
 ALL_METHODS = (
-    "naive", "as-icp", "proposals", "as-icp+proposals", "ebm", "hybrid-metrics", "hybrid",
-    "hybrid+cost", "hybrid+fallback", "hybrid+cost+fallback", "hybrid+rerank", "hybrid+rerank3",
+    "naive",
+    "as-icp",
+    "proposals",
+    "as-icp+proposals",
+    "ebm",
+    "hybrid-metrics",
+    "hybrid",
+    "hybrid+cost",
+    "hybrid+fallback",
+    "hybrid+cost+fallback",
+    "hybrid+rerank",
+    "hybrid+rerank3",
     "as-icp+ebm",
-)  # fmt: skip
+)
 #: Methods that take an energy model, written ``METHOD:MODEL`` to name another model than the
 #: default (e.g. ``hybrid:ycb_round2``, the second-round model of the data loop).
 LEARNED_METHODS = ALL_METHODS[4:]
@@ -111,8 +121,16 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
         if method == "naive":
             grasps = top_down(view.points, view.table_z)
         else:
-            grasps = plan(view.points, method=method, table_z=view.table_z, viewpoint=cam,
-                          seed=seed, threads=1, **plan_params, **model)  # fmt: skip
+            grasps = plan(
+                view.points,
+                method=method,
+                table_z=view.table_z,
+                viewpoint=cam,
+                seed=seed,
+                threads=1,
+                **plan_params,
+                **model,
+            )
         plan_s = time.perf_counter() - t0
         top = grasps.top(1)
         (outcome,) = sim.evaluate(view, top, workers=1)
@@ -153,11 +171,20 @@ def source_commit() -> dict:
 
     root = Path(__file__).resolve().parents[3]
     try:
-        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
-                              text=True, check=True, timeout=10).stdout.strip()  # fmt: skip
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--", "python",
-                                "rust", "assets"], capture_output=True, text=True,
-                               check=True, timeout=10).stdout.strip()  # fmt: skip
+        head = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--", "python", "rust", "assets"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return {"commit": None}
     return {"commit": head, "dirty": bool(dirty)}
@@ -171,8 +198,13 @@ def record_invocation(out_dir, argv: list[str]) -> None:
         runs = json.loads(path.read_text())
     except (OSError, ValueError):
         runs = []
-    runs.append({"argv": list(argv), "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                 **source_commit()})  # fmt: skip
+    runs.append(
+        {
+            "argv": list(argv),
+            "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            **source_commit(),
+        }
+    )
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, json.dumps(runs, indent=1))
 
@@ -209,9 +241,15 @@ def run_experiment(
 
     todo = [t for t in tasks if not done_already(t)]
     result = run_tasks(
-        run_task, todo, (out / "shards", seeds, params), name=lambda t: t.name,
-        workers=workers, executor=executor, progress=progress, desc="experiment",
-    )  # fmt: skip
+        run_task,
+        todo,
+        (out / "shards", seeds, params),
+        name=lambda t: t.name,
+        workers=workers,
+        executor=executor,
+        progress=progress,
+        desc="experiment",
+    )
     return {**result, "skipped": [t.name for t in tasks if t not in todo]}
 
 

@@ -121,7 +121,7 @@ def summarise_split(shards: list[dict], runs: list[dict], seeds: int | None = No
                 "started": r.get("started"),
             }
             for r in runs
-        ],  # fmt: skip
+        ],
         "methods": {},
         "paired": {},
         "reasons": {},
@@ -132,8 +132,11 @@ def summarise_split(shards: list[dict], runs: list[dict], seeds: int | None = No
         row = {"mean": _mean(r.values()), "ci": cluster_bootstrap(r, obj)}
         for src in sources:
             sub = {g: v for g, v in r.items() if source_of(obj[g]) == src}
-            row[src] = {"mean": _mean(sub.values()), "ci": cluster_bootstrap(sub, obj),
-                        "groups": len(sub)}  # fmt: skip
+            row[src] = {
+                "mean": _mean(sub.values()),
+                "ci": cluster_bootstrap(sub, obj),
+                "groups": len(sub),
+            }
         out["methods"][m] = row
     # Paired differences: each method against every method before it (naive, as-icp, ...).
     pairs = [
@@ -161,10 +164,13 @@ def summarise_split(shards: list[dict], runs: list[dict], seeds: int | None = No
             for m in methods:
                 table[_bin(value, bins)][m].append(rates[m][g])
         out["shapes"][axis] = {
-            label: {"groups": len(table[label][methods[0]]) if table[label] else 0,
-                    **{m: _mean(table[label][m]) for m in methods}}
-            for _, _, label in bins if label in table
-        }  # fmt: skip
+            label: {
+                "groups": len(table[label][methods[0]]) if table[label] else 0,
+                **{m: _mean(table[label][m]) for m in methods},
+            }
+            for _, _, label in bins
+            if label in table
+        }
     per_obj = collections.defaultdict(list)
     for g in groups:
         per_obj[obj[g]].append(np.mean([rates[m][g] for m in methods]))
@@ -189,8 +195,9 @@ def render_markdown(s: dict, title: str) -> str:
     """The report's tables as markdown."""
     methods = list(s["methods"])
     sources = [k for k in ("procedural", "ycb") if any(k in r for r in s["methods"].values())]
-    commits = ", ".join(c[:10] for c in s["commits"]) + (" (with uncommitted changes)"
-                                                          if s["dirty"] else "")  # fmt: skip
+    commits = ", ".join(c[:10] for c in s["commits"]) + (
+        " (with uncommitted changes)" if s["dirty"] else ""
+    )
     lines = [
         f"# {title}",
         "",
@@ -220,8 +227,13 @@ def render_markdown(s: dict, title: str) -> str:
         r = s["methods"][m]
         cells = " | ".join(f"{_fmt(r[k]['mean'])} | {_ci(r[k]['ci'])}" for k in sources)
         lines.append(f"| {m} | {_fmt(r['mean'])} | {_ci(r['ci'])} | {cells} |")
-    lines += ["", "## Paired differences (per group, same groups)", "",
-              "| difference | mean | 95 % |", "|---|---:|---:|"]  # fmt: skip
+    lines += [
+        "",
+        "## Paired differences (per group, same groups)",
+        "",
+        "| difference | mean | 95 % |",
+        "|---|---:|---:|",
+    ]
     for k, d in s["paired"].items():
         lines.append(f"| {k} | {d['mean']:+.3f} | {_ci(d['ci'])} |")
     lines += ["", "## Where each method fails (share of its trials)", ""]
@@ -231,21 +243,32 @@ def render_markdown(s: dict, title: str) -> str:
         n = max(sum(c.values()), 1)
         lines.append(f"| {m} | " + " | ".join(f"{c.get(k, 0) / n:.0%}" for k in REASONS) + " |")
     for axis, table in s["shapes"].items():
-        lines += ["", f"## Procedural objects by {axis}", "",
-                  "| bin | groups | " + " | ".join(methods) + " |",
-                  "|---|---:|" + "---:|" * len(methods)]  # fmt: skip
+        lines += [
+            "",
+            f"## Procedural objects by {axis}",
+            "",
+            "| bin | groups | " + " | ".join(methods) + " |",
+            "|---|---:|" + "---:|" * len(methods),
+        ]
         for label, row in table.items():
-            lines.append(f"| {label} | {row['groups']} | "
-                         + " | ".join(_fmt(row[m]) for m in methods) + " |")  # fmt: skip
-    lines += ["", "## The hardest objects (mean over methods and views)", "",
-              "| object | mean | height cm | footprint cm | pieces | mass kg |",
-              "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
+            lines.append(
+                f"| {label} | {row['groups']} | " + " | ".join(_fmt(row[m]) for m in methods) + " |"
+            )
+    lines += [
+        "",
+        "## The hardest objects (mean over methods and views)",
+        "",
+        "| object | mean | height cm | footprint cm | pieces | mass kg |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
     for h in s["hardest"]:
         sh = h.get("shape")
         if sh:
-            lines.append(f"| {h['object']} | {h['mean_over_methods']:.3f} | "
-                         f"{sh['extents_cm'][2]:.1f} | {sh['footprint_cm']:.1f} | {sh['pieces']} |"
-                         f" {sh['mass_kg']:.3f} |")  # fmt: skip
+            lines.append(
+                f"| {h['object']} | {h['mean_over_methods']:.3f} | "
+                f"{sh['extents_cm'][2]:.1f} | {sh['footprint_cm']:.1f} | {sh['pieces']} |"
+                f" {sh['mass_kg']:.3f} |"
+            )
         else:
             lines.append(f"| {h['object']} | {h['mean_over_methods']:.3f} | – | – | – | – |")
     lines += ["", f"{len(s['never_held'])} groups were never held by any method.", ""]
@@ -291,14 +314,22 @@ def _failure_gallery(folder: Path) -> str:
             continue
     if not records:
         return ""
-    lines = ["## Typical failures", "",
-             "One trial per method and failure reason, the first of that reason in a seeded "
-             "shuffle of the method's trials (`scripts/render_failures.py`), replayed in MuJoCo "
-             "with the object half transparent. Frames: the pre-grasp, the grasp pose (where "
-             "the penetration is checked), then each phase reached.", ""]  # fmt: skip
+    lines = [
+        "## Typical failures",
+        "",
+        "One trial per method and failure reason, the first of that reason in a seeded "
+        "shuffle of the method's trials (`scripts/render_failures.py`), replayed in MuJoCo "
+        "with the object half transparent. Frames: the pre-grasp, the grasp pose (where "
+        "the penetration is checked), then each phase reached.",
+        "",
+    ]
     for method, r in records:
-        lines += [f"**{method}**, {r['reason']} ({r['group']}, seed {r['seed']})", "",
-                  f"![{method} {r['reason']}](failures/{r['png']})", ""]  # fmt: skip
+        lines += [
+            f"**{method}**, {r['reason']} ({r['group']}, seed {r['seed']})",
+            "",
+            f"![{method} {r['reason']}](failures/{r['png']})",
+            "",
+        ]
     return "\n".join(lines)
 
 
@@ -309,9 +340,12 @@ def is_split_run(run_dir) -> bool:
 
 
 def build_split_report(
-    run_dir, out_dir=None, title: str = "Test split report", seeds: int | None = None,
+    run_dir,
+    out_dir=None,
+    title: str = "Test split report",
+    seeds: int | None = None,
     methods=None,
-) -> dict:  # fmt: skip
+) -> dict:
     """Writes ``split_report.json``, ``README.md`` and ``success.png`` into ``out_dir`` (default:
     the run folder) over the first ``seeds`` trials of each group (default: all the run asked
     for) of ``methods`` (default: all); returns the summary. ValueError if the run has no

@@ -42,8 +42,16 @@ def proposal_states(req: PlanRequest) -> np.ndarray:
     cloud, gripper = req.cloud, req.gripper
     centre = np.asarray(cloud.mean(axis=0) if req.centroid is None else req.centroid, dtype=float)
     reach = float(np.asarray(gripper.hull_vertices(0))[:, 2].max())
-    poses = proposals(cloud, req.table_z, centre, req.viewpoint, gripper.tcp, reach,
-                      gripper.max_width, seed=int(req.params["seed"]))  # fmt: skip
+    poses = proposals(
+        cloud,
+        req.table_z,
+        centre,
+        req.viewpoint,
+        gripper.tcp,
+        reach,
+        gripper.max_width,
+        seed=int(req.params["seed"]),
+    )
     t, q = tq_from_pose(poses)
     return np.hstack([t, q])
 

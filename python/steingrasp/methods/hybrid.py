@@ -63,16 +63,33 @@ def _rotation_and_jacobian(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     u = q / norm
     w, x, y, z = u.T
     o = np.zeros_like(w)
-    rot = np.stack([
-        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
-    ], axis=1).reshape(-1, 3, 3)  # fmt: skip
-    d_unit = np.stack([  # rows R00..R22, columns d/dw, d/dx, d/dy, d/dz
-        [o, o, -4 * y, -4 * z], [-2 * z, 2 * y, 2 * x, -2 * w], [2 * y, 2 * z, 2 * w, 2 * x],
-        [2 * z, 2 * y, 2 * x, 2 * w], [o, -4 * x, o, -4 * z], [-2 * x, -2 * w, 2 * z, 2 * y],
-        [-2 * y, 2 * z, -2 * w, 2 * x], [2 * x, 2 * w, 2 * z, 2 * y], [o, -4 * x, -4 * y, o],
-    ]).transpose(2, 0, 1)  # fmt: skip
+    rot = np.stack(
+        [
+            1 - 2 * (y * y + z * z),
+            2 * (x * y - w * z),
+            2 * (x * z + w * y),
+            2 * (x * y + w * z),
+            1 - 2 * (x * x + z * z),
+            2 * (y * z - w * x),
+            2 * (x * z - w * y),
+            2 * (y * z + w * x),
+            1 - 2 * (x * x + y * y),
+        ],
+        axis=1,
+    ).reshape(-1, 3, 3)
+    d_unit = np.stack(
+        [  # rows R00..R22, columns d/dw, d/dx, d/dy, d/dz
+            [o, o, -4 * y, -4 * z],
+            [-2 * z, 2 * y, 2 * x, -2 * w],
+            [2 * y, 2 * z, 2 * w, 2 * x],
+            [2 * z, 2 * y, 2 * x, 2 * w],
+            [o, -4 * x, o, -4 * z],
+            [-2 * x, -2 * w, 2 * z, 2 * y],
+            [-2 * y, 2 * z, -2 * w, 2 * x],
+            [2 * x, 2 * w, 2 * z, 2 * y],
+            [o, -4 * x, -4 * y, o],
+        ]
+    ).transpose(2, 0, 1)
     # Through the normalisation: d(q/|q|)/dq = (I − u uᵀ) / |q|.
     tangent = (np.eye(4)[None] - u[:, :, None] * u[:, None, :]) / norm[:, :, None]
     return rot, (d_unit @ tangent).reshape(-1, 3, 3, 4)
@@ -128,11 +145,17 @@ def plan_learned(req: PlanRequest, *, use_matching: bool, costs: bool) -> tuple[
     if req.progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=iterations, desc="hybrid" if use_matching else "ebm", unit="it",
-                   leave=False, delay=1.0)  # fmt: skip
+        bar = tqdm(
+            total=iterations,
+            desc="hybrid" if use_matching else "ebm",
+            unit="it",
+            leave=False,
+            delay=1.0,
+        )
     loop = _energy_loop_with_costs if costs else _energy_loop_in_core
-    energy_s = loop(req, run, ebm, feats, width, iterations, energy_weight, energy_decay,
-                    use_matching, bar)  # fmt: skip
+    energy_s = loop(
+        req, run, ebm, feats, width, iterations, energy_weight, energy_decay, use_matching, bar
+    )
     if bar is not None:
         bar.close()
     t2 = time.perf_counter()
@@ -157,8 +180,16 @@ def _energy_loop_in_core(req, run, ebm, feats, width, iterations, weight, decay,
     feature, centroid = feats
     energy_s = 0.0
     while run.iteration < iterations:
-        done, seconds = run.run_with_energy(ebm.core, feature, list(map(float, centroid)),
-                                            int(preshape), weight, decay, matching, 10)  # fmt: skip
+        done, seconds = run.run_with_energy(
+            ebm.core,
+            feature,
+            list(map(float, centroid)),
+            int(preshape),
+            weight,
+            decay,
+            matching,
+            10,
+        )
         energy_s += seconds
         if bar is not None:
             bar.update(done)
@@ -172,8 +203,14 @@ def _energy_loop_with_costs(req, run, ebm, feats, width, iterations, weight, dec
     while run.iteration < iterations:
         states = np.asarray(run.states)
         te = time.perf_counter()
-        _, grad = ebm.energy(None, states, np.full(len(states), width), grad=True,
-                             features=feats, threads=req.threads)  # fmt: skip
+        _, grad = ebm.energy(
+            None,
+            states,
+            np.full(len(states), width),
+            grad=True,
+            features=feats,
+            threads=req.threads,
+        )
         grad = grad + cost_gradients(states, req.cloud, req.gripper, width)
         # (1 − k/K)^p: late iterations leave the particles to matching and collision.
         fade = (1.0 - run.iteration / iterations) ** decay if decay else 1.0

@@ -55,10 +55,16 @@ class PlanRequest:
         if preshapes is None:
             preshapes = range(len(self.gripper.widths))
         return _core.SteinIcp(
-            self.cloud, self.gripper, list(preshapes), self.table_z, self.centroid,
-            self.params if params is None else params, self.threads, self.viewpoint,
+            self.cloud,
+            self.gripper,
+            list(preshapes),
+            self.table_z,
+            self.centroid,
+            self.params if params is None else params,
+            self.threads,
+            self.viewpoint,
             self.occlusion_tolerance,
-        )  # fmt: skip
+        )
 
 
 __all__ = ["PlanRequest"]

@@ -47,8 +47,7 @@ def plan_pool_rank(req: PlanRequest, *, models: tuple = POOL_MODELS) -> tuple[di
     t0 = time.perf_counter()
     poses = np.asarray(result["poses"], float)
     widths = np.asarray(result["width"], float)
-    energies = [ebm.energy(req.cloud, poses, widths, threads=req.threads)
-                for (ebm, _), _ in loaded]  # fmt: skip
+    energies = [ebm.energy(req.cloud, poses, widths, threads=req.threads) for (ebm, _), _ in loaded]
     out = by_ensemble(result, energies, [w for _, w in loaded], result["collision_free"])
     load_s = sum(s for (_, s), _ in loaded)
     return out, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
@@ -61,8 +60,10 @@ def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
     poses = np.asarray(pool["poses"], float)
     widths = np.asarray(pool["width"], float)
     energies = [np.asarray(pool["energy"], float)]
-    energies += [get_core_model(name)[0].energy(req.cloud, poses, widths, threads=req.threads)
-                 for name, _ in partners]  # fmt: skip
+    energies += [
+        get_core_model(name)[0].energy(req.cloud, poses, widths, threads=req.threads)
+        for name, _ in partners
+    ]
     weights = [1.0] + [w for _, w in partners]
     table = float(req.params.get("table_clearance", RERANK_TABLE_CLEARANCE))
     return by_ensemble(pool, energies, weights, rerank_gate(pool, table))

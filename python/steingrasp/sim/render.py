@@ -92,10 +92,14 @@ def render_trial(
         ax.imshow(img)
         ax.set_title(name, fontsize=8)
         ax.set_axis_off()
-    depth = "" if not np.isfinite(out.grasp_penetration) else (
-        f"; deepest at the grasp pose {out.grasp_penetration * 1000:.1f} mm"
-        + (f" into the {out.penetrated}" if out.penetrated else "")
-    )  # fmt: skip
+    depth = (
+        ""
+        if not np.isfinite(out.grasp_penetration)
+        else (
+            f"; deepest at the grasp pose {out.grasp_penetration * 1000:.1f} mm"
+            + (f" into the {out.penetrated}" if out.penetrated else "")
+        )
+    )
     fig.suptitle(f"{caption}\n{out.reason.replace('_', ' ')}{depth}", fontsize=8)
     fig.savefig(Path(path), dpi=110)
     return out
