@@ -9,6 +9,7 @@ that are not YCB objects) get a density instead, see :data:`~steingrasp.sim.scen
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -92,9 +93,18 @@ def known_mass(mesh_path: str | Path) -> float | None:
     """The mass (kg) of the object a mesh stands for, or None if unknown: the measured mass of a
     YCB object, or the mass a prepared procedural object records beside its mesh
     (:mod:`steingrasp.procedural`, step 5)."""
-    from .procedural import recorded_mass
-
     key = ycb_id(mesh_path)
     if key in YCB_MASSES:
         return YCB_MASSES[key]
     return recorded_mass(mesh_path)
+
+
+def recorded_mass(mesh_path: str | Path) -> float | None:
+    """The mass (kg) that a prepared object's ``object.json`` beside ``mesh_path`` records."""
+    record = Path(mesh_path).parent / "object.json"
+    if not record.is_file():
+        return None
+    try:
+        return float(json.loads(record.read_text())["object"]["mass_kg"])
+    except (ValueError, KeyError, TypeError):
+        return None

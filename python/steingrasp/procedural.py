@@ -350,14 +350,3 @@ def procedural_mesh(name: str) -> Path:
     if prep.dropped:
         raise ValueError(f"{name} is not used: {prep.dropped}")
     return Path(prep.mesh)
-
-
-def recorded_mass(mesh_path: str | Path) -> float | None:
-    """The mass (kg) that a prepared object's ``object.json`` beside ``mesh_path`` records."""
-    record = Path(mesh_path).parent / "object.json"
-    if not record.is_file():
-        return None
-    try:
-        return float(json.loads(record.read_text())["object"]["mass_kg"])
-    except (ValueError, KeyError, TypeError):
-        return None

@@ -339,89 +339,115 @@ def run_trial(
     """
     p = params or TrialParams()
     t0 = time.perf_counter()
-    m, d, h = model, data, handles
-    tr = _Trial(m, d, h)
-    grasp = np.asarray(grasp_pose, dtype=float)
-    approach = grasp[:3, 2]
-    pre = grasp.copy()
-    pre[:3, 3] -= p.pregrasp_offset * approach
-    q_open = min(width + p.open_margin, MAX_WIDTH) / 2.0
+    phases = _Phases(_Trial(model, data, handles), p, grasp_pose, width, on_phase)
+    reason = None
+    for phase in (phases.start, phases.grasp_pose, phases.approach, phases.close, phases.lift):
+        reason = phase()
+        if reason is not None:
+            break
+    else:
+        reason = phases.shake()
+    return Outcome(
+        reason,
+        reason == "success",
+        sim_time=float(data.time),
+        wall_time=time.perf_counter() - t0,
+        **phases.measured,
+    )
 
-    def done(reason: str, **kw) -> Outcome:
-        return Outcome(
-            reason, reason == "success", sim_time=float(d.time),
-            wall_time=time.perf_counter() - t0, **kw,
-        )  # fmt: skip
 
-    # Initial state: hand at the pre-grasp pose with the fingers open.
-    tr.place_hand(pre, q_open)
-    note = on_phase or (lambda name: None)
-    note("start")
-    hand = tr.hand_bodies
-    for b1, b2 in tr.contacts(p.start_penetration):
-        if (b1 in hand) != (b2 in hand):  # hand vs object or table
-            return done("collision_at_start")
+class _Phases:
+    """The phases of one trial, in order; each returns its failure reason or None and adds
+    what it measured to :attr:`measured` (the keyword arguments of :class:`Outcome`)."""
 
-    # The grasp pose itself, checked statically: where a real hand cannot be.
-    tr.place_hand(grasp, q_open)
-    note("grasp_pose")
-    depth, into = tr.hand_penetration()
-    pen = dict(grasp_penetration=depth, penetrated=into)
-    if depth > p.grasp_penetration:
-        return done("penetrating_at_grasp", **pen)
-    tr.place_hand(pre, q_open)
+    def __init__(self, trial: _Trial, p: TrialParams, grasp_pose, width: float, on_phase):
+        self.tr, self.p = trial, p
+        self.grasp = np.asarray(grasp_pose, dtype=float)
+        self.pre = self.grasp.copy()
+        self.pre[:3, 3] -= p.pregrasp_offset * self.grasp[:3, 2]
+        self.q_open = min(width + p.open_margin, MAX_WIDTH) / 2.0
+        self.note = on_phase or (lambda name: None)
+        self.measured: dict = {}
 
-    tr.run(p.settle_time)
-    com0 = tr.obj_com()
+    def start(self) -> str | None:
+        """The hand at the pre-grasp pose with the fingers open, touching nothing."""
+        tr = self.tr
+        tr.place_hand(self.pre, self.q_open)
+        self.note("start")
+        hand = tr.hand_bodies
+        for b1, b2 in tr.contacts(self.p.start_penetration):
+            if (b1 in hand) != (b2 in hand):  # hand vs object or table
+                return "collision_at_start"
+        return None
 
-    # Approach.
-    def approach_at(s: float) -> np.ndarray:
-        x = pre.copy()
-        x[:3, 3] = pre[:3, 3] + _smooth(s) * (grasp[:3, 3] - pre[:3, 3])
+    def grasp_pose(self) -> str | None:
+        """The grasp pose itself, checked statically: where a real hand cannot be."""
+        tr = self.tr
+        tr.place_hand(self.grasp, self.q_open)
+        self.note("grasp_pose")
+        depth, into = tr.hand_penetration()
+        self.measured.update(grasp_penetration=depth, penetrated=into)
+        if depth > self.p.grasp_penetration:
+            return "penetrating_at_grasp"
+        tr.place_hand(self.pre, self.q_open)
+        return None
+
+    def approach(self) -> str | None:
+        """The object settles, then the hand moves in along its approach axis."""
+        tr, p, pre, grasp = self.tr, self.p, self.pre, self.grasp
+        tr.run(p.settle_time)
+        com0 = tr.obj_com()
+
+        def approach_at(s: float) -> np.ndarray:
+            x = pre.copy()
+            x[:3, 3] = pre[:3, 3] + _smooth(s) * (grasp[:3, 3] - pre[:3, 3])
+            return x
+
+        tr.run(p.approach_time, pose_at=approach_at, watch_table=True)
+        tr.run(p.approach_hold, watch_table=True)
+        self.note("approach")
+        disp = float(np.linalg.norm(tr.obj_com() - com0))
+        table_force = tr.max_table_force
+        self.measured.update(approach_displacement=disp, table_force=table_force)
+        if disp > p.push_tolerance or table_force > p.max_table_force:
+            return "pushed_on_approach"
+        return None
+
+    def close(self) -> str | None:
+        """The fingers close; both must touch the object with a gap left between them."""
+        tr, p, q_open = self.tr, self.p, self.q_open
+        tr.run(p.close_time, ctrl_at=lambda s: q_open * (1.0 - s))
+        tr.run(p.close_hold)
+        self.note("close")
+        gap = tr.gap()
+        self.measured.update(finger_gap=gap)
+        if gap < p.min_gap or not tr.both_fingers_touch():
+            return "missed"
+        return None
+
+    def _lifted(self, s: float) -> np.ndarray:
+        """The hand's pose a fraction ``s`` of the way up the lift."""
+        x = self.grasp.copy()
+        x[2, 3] += self.p.lift_height * _smooth(s)
         return x
 
-    tr.run(p.approach_time, pose_at=approach_at, watch_table=True)
-    tr.run(p.approach_hold, watch_table=True)
-    note("approach")
-    disp = float(np.linalg.norm(tr.obj_com() - com0))
-    table_force = tr.max_table_force
-    if disp > p.push_tolerance or table_force > p.max_table_force:
-        return done(
-            "pushed_on_approach", approach_displacement=disp, table_force=table_force, **pen
-        )
+    def lift(self) -> str | None:
+        """The hand rises; the object must rise with it, still between the fingers."""
+        tr, p = self.tr, self.p
+        self.com_lifted_from = tr.obj_com()
+        tr.run(p.lift_time, pose_at=self._lifted)
+        tr.run(p.lift_hold)
+        self.note("lift")
+        rise = float(tr.obj_com()[2] - self.com_lifted_from[2])
+        self.measured.update(lift_height=rise)
+        if rise < p.min_lift or not tr.both_fingers_touch():
+            return "slipped_on_lift"
+        return None
 
-    # Close.
-    tr.run(p.close_time, ctrl_at=lambda s: q_open * (1.0 - s))
-    tr.run(p.close_hold)
-    note("close")
-    gap = tr.gap()
-    if gap < p.min_gap or not tr.both_fingers_touch():
-        return done(
-            "missed", approach_displacement=disp, table_force=table_force, finger_gap=gap, **pen
-        )
-
-    # Lift.
-    com1 = tr.obj_com()
-
-    def lift_at(s: float) -> np.ndarray:
-        x = grasp.copy()
-        x[2, 3] += p.lift_height * _smooth(s)
-        return x
-
-    tr.run(p.lift_time, pose_at=lift_at)
-    tr.run(p.lift_hold)
-    note("lift")
-    rise = float(tr.obj_com()[2] - com1[2])
-    kw = dict(approach_displacement=disp, table_force=table_force, finger_gap=gap,
-              lift_height=rise, **pen)  # fmt: skip
-    if rise < p.min_lift or not tr.both_fingers_touch():
-        return done("slipped_on_lift", **kw)
-
-    # Shake: world-x, -y and -z shifts, rotation about hand z (the wrist), about hand y.
-    top = lift_at(1.0)
-    rel0 = tr.obj_in_hand()
-
-    def shake(kind: int):
+    def _shake_motion(self, kind: int, top: np.ndarray):
+        """The hand's pose over one shake (``s`` in [0, 1]): world-x, -y and -z shifts
+        (kinds 0-2), rotation about hand z (the wrist, 3) and about hand y (4)."""
+        p = self.p
         cycles = p.shake_cycles if kind < 3 else p.rotation_cycles
 
         def at(s: float) -> np.ndarray:
@@ -436,29 +462,36 @@ def run_trial(
 
         return at
 
-    def fallen() -> bool:
-        hp = tr.hand_pose()
-        return np.linalg.norm(tr.obj_com() - hp[:3, :3] @ TCP - hp[:3, 3]) > p.drop_distance
+    def _object_hand_distance(self) -> float:
+        """Distance of the object's centre of mass from the TCP, m."""
+        hp = self.tr.hand_pose()
+        return float(np.linalg.norm(self.tr.obj_com() - hp[:3, :3] @ TCP - hp[:3, 3]))
 
-    for kind in range(5):
-        duration = (p.shake_period * p.shake_cycles if kind < 3
-                    else p.rotation_period * p.rotation_cycles)  # fmt: skip
-        # In slices of 0.1 s, so that an object that has fallen ends the trial early.
-        slices = max(1, int(round(duration / 0.1)))
-        motion = shake(kind)
-        for j in range(slices):
-            at = lambda s, j=j, n=slices, f=motion: f((j + s) / n)  # noqa: E731
-            tr.run(duration / slices, pose_at=at)
-            if fallen():
+    def shake(self) -> str:
+        """Five shakes at the top; the object must stay between the fingers, not drift."""
+        tr, p = self.tr, self.p
+        top = self._lifted(1.0)
+        rel0 = tr.obj_in_hand()
+        for kind in range(5):
+            duration = (
+                p.shake_period * p.shake_cycles
+                if kind < 3
+                else p.rotation_period * p.rotation_cycles
+            )
+            # In slices of 0.1 s, so that an object that has fallen ends the trial early.
+            slices = max(1, int(round(duration / 0.1)))
+            motion = self._shake_motion(kind, top)
+            for j in range(slices):
+                at = lambda s, j=j, n=slices, f=motion: f((j + s) / n)  # noqa: E731
+                tr.run(duration / slices, pose_at=at)
+                if self._object_hand_distance() > p.drop_distance:
+                    break
+            if self._object_hand_distance() > p.drop_distance:
                 break
-        if fallen():
-            break
-    tr.run(p.hold_time, pose_at=lambda s: top)
-    note("shake")
-    drift = float(np.linalg.norm(tr.obj_in_hand() - rel0))
-    hp = tr.hand_pose()
-    dist = float(np.linalg.norm(tr.obj_com() - hp[:3, :3] @ TCP - hp[:3, 3]))
-    kw.update(object_hand_distance=dist, drift=drift)
-    held = tr.both_fingers_touch() and drift <= p.max_drift
-    held = held and tr.obj_com()[2] - com1[2] >= p.min_lift
-    return done("success" if held else "dropped_on_shake", **kw)
+        tr.run(p.hold_time, pose_at=lambda s: top)
+        self.note("shake")
+        drift = float(np.linalg.norm(tr.obj_in_hand() - rel0))
+        self.measured.update(object_hand_distance=self._object_hand_distance(), drift=drift)
+        held = tr.both_fingers_touch() and drift <= p.max_drift
+        held = held and tr.obj_com()[2] - self.com_lifted_from[2] >= p.min_lift
+        return "success" if held else "dropped_on_shake"

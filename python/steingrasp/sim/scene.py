@@ -147,9 +147,21 @@ def build_scene(
     mesh_path = Path(mesh_path)
     if not mesh_path.is_file():
         raise ValueError(f"mesh file not found: {mesh_path}")
+    if density is not None and not (np.isfinite(density) and density > 0):
+        raise ValueError(f"density must be a positive number of kg/m³, got {density}")
     object_pose = np.asarray(object_pose, dtype=float)
-    pieces = collision_pieces(mesh_path)
 
+    spec = _new_spec()
+    _add_table(spec, table_z, friction)
+    _add_object(spec, mesh_path, object_pose, density, friction)
+    _mount_hand(spec, friction)
+    _tune_finger_servo(spec, grip_force)
+    model = spec.compile()
+    return model, _handles(model, table_z, object_pose)
+
+
+def _new_spec() -> mujoco.MjSpec:
+    """The hand's MJCF with the scene's solver options."""
     spec = mujoco.MjSpec.from_file(str(hand_xml()))
     spec.modelname = "steingrasp_lift_and_shake"
     spec.option.timestep = TIMESTEP
@@ -158,11 +170,13 @@ def build_scene(
     # "Computation > Friction cones"); the values are chosen here.
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
-    world = spec.worldbody
+    return spec
 
-    # The table: its top face at table_z.
+
+def _add_table(spec: mujoco.MjSpec, table_z: float, friction: float) -> None:
+    """The table: a box whose top face is at ``table_z``."""
     hx, hy, hz = TABLE_HALF
-    world.add_geom(
+    spec.worldbody.add_geom(
         name="table",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[hx, hy, hz],
@@ -171,24 +185,37 @@ def build_scene(
         rgba=[0.6, 0.5, 0.4, 1.0],
     )
 
-    # The object: a free body in the mesh frame, colliding through its convex pieces.
-    if density is not None and not (np.isfinite(density) and density > 0):
-        raise ValueError(f"density must be a positive number of kg/m³, got {density}")
+
+def _add_object(
+    spec: mujoco.MjSpec,
+    mesh_path: Path,
+    object_pose: np.ndarray,
+    density: float | None,
+    friction: float,
+) -> None:
+    """The object: a free body in the mesh frame, colliding through its convex pieces."""
+    pieces = collision_pieces(mesh_path)
     # Mass and inertia scale with the density: compute them once at unit density.
     volume, com, unit_inertia = object_inertia(mesh_path, pieces, 1.0)
     if density is None:
         measured = known_mass(mesh_path)
         density = DENSITY if measured is None else measured / volume
     mass, inertia = density * volume, density * unit_inertia
-    obj = world.add_body(
+    obj = spec.worldbody.add_body(
         name="object", pos=object_pose[:3, 3], quat=mat_to_quat(object_pose[:3, :3])
     )
     obj.add_freejoint(name="object_free")
     obj.explicitinertial = True
     obj.mass = mass
     obj.ipos = com
-    obj.fullinertia = [inertia[0, 0], inertia[1, 1], inertia[2, 2],
-                       inertia[0, 1], inertia[0, 2], inertia[1, 2]]  # fmt: skip
+    obj.fullinertia = [
+        inertia[0, 0],
+        inertia[1, 1],
+        inertia[2, 2],
+        inertia[0, 1],
+        inertia[0, 2],
+        inertia[1, 2],
+    ]
     for i, (v, f) in enumerate(pieces):
         spec.add_mesh(name=f"object_part_{i:02d}", uservert=v.ravel(), userface=f.ravel())
         obj.add_geom(
@@ -201,8 +228,10 @@ def build_scene(
             rgba=[0.2, 0.6, 0.9, 1.0],
         )
 
-    # The hand: a free body welded to a mocap body; gravity compensated so the weld only
-    # carries the motion (a real arm holds its hand).
+
+def _mount_hand(spec: mujoco.MjSpec, friction: float) -> None:
+    """The hand: a free body welded to a mocap body; gravity compensated so that the weld
+    only carries the motion (a real arm holds its hand)."""
     hand = spec.body("hand")
     hand.quat = [1.0, 0.0, 0.0, 0.0]
     hand.add_freejoint(name="hand_free")
@@ -211,7 +240,7 @@ def build_scene(
     for g in spec.geoms:
         if g.contype or g.conaffinity:
             g.friction = [friction, 0.005, 0.0001]
-    world.add_body(name="mocap", mocap=True)
+    spec.worldbody.add_body(name="mocap", mocap=True)
     spec.add_equality(
         type=mujoco.mjtEq.mjEQ_WELD,
         name="hand_weld",
@@ -222,21 +251,25 @@ def build_scene(
         solimp=list(WELD_SOLIMP),
     )
 
-    # The finger servo: a position servo on the "split" tendon (= each finger's joint
-    # value); by virtual work a tendon force F gives each finger F / 2, so the force limit
-    # is 2 * grip_force.
+
+def _tune_finger_servo(spec: mujoco.MjSpec, grip_force: float) -> None:
+    """The finger servo: a position servo on the "split" tendon (= each finger's joint
+    value); by virtual work a tendon force F gives each finger F / 2, so the force limit is
+    2 * grip_force."""
     act = spec.actuators[0]
     act.ctrlrange = [0.0, 0.04]
     act.gainprm[:3] = [FINGER_KP, 0.0, 0.0]
     act.biasprm[:3] = [0.0, -FINGER_KP, -FINGER_KV]
     act.forcerange = [-2.0 * grip_force, 2.0 * grip_force]
 
-    model = spec.compile()
+
+def _handles(model: mujoco.MjModel, table_z: float, object_pose: np.ndarray) -> Handles:
+    """The ids and addresses of the compiled scene's bodies, joints and geoms."""
     bid = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
     jadr = lambda n: int(  # noqa: E731
         model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)]
     )
-    handles = Handles(
+    return Handles(
         object_body=bid("object"),
         hand_body=bid("hand"),
         mocap_body=bid("mocap"),
@@ -251,4 +284,3 @@ def build_scene(
         table_z=float(table_z),
         object_pose=object_pose.copy(),
     )
-    return model, handles
