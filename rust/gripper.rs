@@ -106,6 +106,120 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
+impl GripperFile {
+    /// Checks the description (format, closing axis, pads, preshapes, inner surface, parts, SDF
+    /// settings) and returns the closing axis, a unit coordinate axis of the hand frame.
+    fn validated_axis(&self, path: &Path) -> Result<Vec3> {
+        if self.format != FORMAT {
+            return Err(format_error(
+                path,
+                format!("format is {:?}, expected {FORMAT:?}", self.format),
+            ));
+        }
+        let axis = Vec3::from(self.closing_axis);
+        if !(0..3).any(|k| (axis[k].abs() - 1.0).abs() < 1e-9) || (axis.norm() - 1.0).abs() > 1e-9 {
+            // The closing region is an axis-aligned box in the hand frame.
+            return Err(format_error(
+                path,
+                "closing_axis must be a coordinate axis of the hand frame, e.g. [0, 1, 0]",
+            ));
+        }
+        if !self.inner_surface.closing_sign.iter().any(|s| *s != 0) {
+            return Err(format_error(
+                path,
+                "inner_surface needs points on the finger pads (closing_sign ±1)",
+            ));
+        }
+        if self.preshapes.is_empty()
+            || self
+                .preshapes
+                .iter()
+                .any(|w| !(w.is_finite() && *w >= 0.0 && *w <= self.max_width + 1e-9))
+        {
+            return Err(format_error(
+                path,
+                "preshapes must be non-empty openings in [0, max_width]",
+            ));
+        }
+        if self.inner_surface.points.len() != self.inner_surface.closing_sign.len()
+            || self.inner_surface.points.is_empty()
+        {
+            return Err(format_error(
+                path,
+                "inner_surface: points and closing_sign must have the same non-zero length",
+            ));
+        }
+        if self.parts.is_empty() || !(self.sdf.resolution > 0.0 && self.sdf.padding >= 0.0) {
+            return Err(format_error(
+                path,
+                "parts must be non-empty and sdf.resolution positive",
+            ));
+        }
+        Ok(axis)
+    }
+
+    /// Shift, hand frame, of the points of closing sign `sign` at opening `width`: the pads
+    /// move by `±(width − closed_gap)/2` along the closing `axis`.
+    fn shift(&self, axis: &Vec3, width: f64, sign: i32) -> Vec3 {
+        axis * (sign as f64 * (width - self.closed_gap) * 0.5)
+    }
+
+    /// The preshape of opening `width` (hand frame), its SDF grid still empty.
+    fn preshape(&self, width: f64, axis: &Vec3, path: &Path) -> Result<Preshape> {
+        let (inner_surface, inner_sign): (Vec<Vec3>, Vec<i32>) = self
+            .inner_surface
+            .points
+            .iter()
+            .zip(&self.inner_surface.closing_sign)
+            // Palm points outside the gap would lie under the fingers.
+            .filter(|(p, s)| **s != 0 || Vec3::from(**p).dot(axis).abs() < width * 0.5)
+            .map(|(p, s)| (Vec3::from(*p) + self.shift(axis, width, *s), *s))
+            .unzip();
+        let (parts, hull_vertices) = self.solid_parts(width, axis, path)?;
+        Ok(Preshape {
+            width,
+            inner_surface,
+            inner_sign,
+            hull_vertices,
+            parts,
+            sdf_padding: self.sdf.padding,
+            closing_box: closing_box(&self.inner_surface, axis, width),
+            sdf: SdfGrid::from_values(Vec3::zeros(), self.sdf.resolution, [2, 2, 2], Vec::new()),
+        })
+    }
+
+    /// The solid parts at opening `width` as convex hulls (hand frame), and all their hull
+    /// vertices `(n, 3)`.
+    fn solid_parts(
+        &self,
+        width: f64,
+        axis: &Vec3,
+        path: &Path,
+    ) -> Result<(Vec<ConvexPolyhedron>, Vec<Vec3>)> {
+        let mut parts = Vec::new();
+        let mut hull_vertices = Vec::new();
+        for part in &self.parts {
+            let pts: Vec<Point<f64>> = part
+                .vertices
+                .iter()
+                .map(|v| Point::from(Vec3::from(*v) + self.shift(axis, width, part.closing_sign)))
+                .collect();
+            let shape = ConvexPolyhedron::from_convex_hull(&pts).ok_or_else(|| {
+                format_error(
+                    path,
+                    format!(
+                        "part {:?}: its vertices do not span a convex solid",
+                        part.name
+                    ),
+                )
+            })?;
+            hull_vertices.extend(shape.points().iter().map(|p| p.coords));
+            parts.push(shape);
+        }
+        Ok((parts, hull_vertices))
+    }
+}
+
 impl Gripper {
     /// Loads a gripper description; the SDF grids come from `cache_path` when it holds grids of
     /// this very description, otherwise they are built (and written there when `cache_path` is
@@ -135,100 +249,14 @@ impl Gripper {
         Ok(gripper)
     }
 
+    /// The gripper of a parsed description `file`, its grids empty (only their lattice set).
     fn from_description(file: GripperFile, path: &Path) -> Result<Self> {
-        if file.format != FORMAT {
-            return Err(format_error(
-                path,
-                format!("format is {:?}, expected {FORMAT:?}", file.format),
-            ));
-        }
-        let axis = Vec3::from(file.closing_axis);
-        if !(0..3).any(|k| (axis[k].abs() - 1.0).abs() < 1e-9) || (axis.norm() - 1.0).abs() > 1e-9 {
-            // The closing region is an axis-aligned box in the hand frame.
-            return Err(format_error(
-                path,
-                "closing_axis must be a coordinate axis of the hand frame, e.g. [0, 1, 0]",
-            ));
-        }
-        if !file.inner_surface.closing_sign.iter().any(|s| *s != 0) {
-            return Err(format_error(
-                path,
-                "inner_surface needs points on the finger pads (closing_sign ±1)",
-            ));
-        }
-        if file.preshapes.is_empty()
-            || file
-                .preshapes
-                .iter()
-                .any(|w| !(w.is_finite() && *w >= 0.0 && *w <= file.max_width + 1e-9))
-        {
-            return Err(format_error(
-                path,
-                "preshapes must be non-empty openings in [0, max_width]",
-            ));
-        }
-        if file.inner_surface.points.len() != file.inner_surface.closing_sign.len()
-            || file.inner_surface.points.is_empty()
-        {
-            return Err(format_error(
-                path,
-                "inner_surface: points and closing_sign must have the same non-zero length",
-            ));
-        }
-        if file.parts.is_empty() || !(file.sdf.resolution > 0.0 && file.sdf.padding >= 0.0) {
-            return Err(format_error(
-                path,
-                "parts must be non-empty and sdf.resolution positive",
-            ));
-        }
-        let mut preshapes = Vec::with_capacity(file.preshapes.len());
-        for &width in &file.preshapes {
-            let shift = |sign: i32| axis * (sign as f64 * (width - file.closed_gap) * 0.5);
-            let (inner_surface, inner_sign): (Vec<Vec3>, Vec<i32>) = file
-                .inner_surface
-                .points
-                .iter()
-                .zip(&file.inner_surface.closing_sign)
-                // Palm points outside the gap would lie under the fingers.
-                .filter(|(p, s)| **s != 0 || Vec3::from(**p).dot(&axis).abs() < width * 0.5)
-                .map(|(p, s)| (Vec3::from(*p) + shift(*s), *s))
-                .unzip();
-            let mut parts = Vec::new();
-            let mut hull_vertices = Vec::new();
-            for part in &file.parts {
-                let pts: Vec<Point<f64>> = part
-                    .vertices
-                    .iter()
-                    .map(|v| Point::from(Vec3::from(*v) + shift(part.closing_sign)))
-                    .collect();
-                let shape = ConvexPolyhedron::from_convex_hull(&pts).ok_or_else(|| {
-                    format_error(
-                        path,
-                        format!(
-                            "part {:?}: its vertices do not span a convex solid",
-                            part.name
-                        ),
-                    )
-                })?;
-                hull_vertices.extend(shape.points().iter().map(|p| p.coords));
-                parts.push(shape);
-            }
-            preshapes.push(Preshape {
-                width,
-                inner_surface,
-                inner_sign,
-                hull_vertices,
-                parts,
-                sdf_padding: file.sdf.padding,
-                closing_box: closing_box(&file.inner_surface, &axis, width),
-                sdf: SdfGrid::from_values(
-                    Vec3::zeros(),
-                    file.sdf.resolution,
-                    [2, 2, 2],
-                    Vec::new(),
-                ),
-            });
-        }
+        let axis = file.validated_axis(path)?;
+        let preshapes = file
+            .preshapes
+            .iter()
+            .map(|&width| file.preshape(width, &axis, path))
+            .collect::<Result<Vec<_>>>()?;
         let mut g = Self {
             name: file.name,
             tcp: Vec3::from(file.tcp),

@@ -45,67 +45,13 @@ impl Occlusion {
             ));
         }
         let centroid = points_world.iter().sum::<Vec3>() / points_world.len() as f64;
-        let axis = (centroid - viewpoint)
-            .try_normalize(1e-9)
-            .ok_or_else(|| CoreError::invalid("viewpoint coincides with the cloud's centroid"))?;
-        let helper = if axis.z.abs() < 0.9 {
-            Vec3::z()
-        } else {
-            Vec3::x()
-        };
-        let right = axis.cross(&helper).normalize();
-        let up = right.cross(&axis);
-        let project = |p: &Vec3| -> Option<(f64, f64, f64)> {
-            let d = p - viewpoint;
-            let along = d.dot(&axis);
-            (along > 1e-6).then(|| (d.dot(&right) / along, d.dot(&up) / along, d.norm()))
-        };
-        let proj: Vec<(f64, f64, f64)> = points_world.iter().filter_map(project).collect();
-        if proj.len() < points_world.len() {
-            return Err(CoreError::invalid("viewpoint: some cloud points lie behind it; is it the camera position in the cloud's frame?"));
-        }
+        let (axis, right, up) = view_axes(centroid, viewpoint)?;
+        let proj = project_cloud(points_world, viewpoint, [axis, right, up])?;
         let pixel = 2.0 * median_spacing(&proj).max(1e-5);
-        let (mut umin, mut vmin, mut umax, mut vmax) = (
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for (u, v, _) in &proj {
-            umin = umin.min(*u);
-            vmin = vmin.min(*v);
-            umax = umax.max(*u);
-            vmax = vmax.max(*v);
-        }
-        let margin = 2.0 * pixel;
-        let origin = (umin - margin, vmin - margin);
-        let dims = (
-            ((umax - umin + 2.0 * margin) / pixel).ceil() as usize + 1,
-            ((vmax - vmin + 2.0 * margin) / pixel).ceil() as usize + 1,
-        );
-        if dims.0.checked_mul(dims.1).is_none_or(|n| n > 16_000_000) {
-            return Err(CoreError::invalid(
-                "viewpoint: the cloud spans too wide an angle for a depth map",
-            ));
-        }
-        let mut splat = vec![f64::INFINITY; dims.0 * dims.1];
-        for (u, v, r) in &proj {
-            let (i, j) = (
-                ((u - origin.0) / pixel) as usize,
-                ((v - origin.1) / pixel) as usize,
-            );
-            let cell = &mut splat[i + dims.0 * j];
-            *cell = cell.min(*r);
-        }
-        let depth = close_holes(&splat, dims);
-        let mut ranges: Vec<f64> = proj.iter().map(|p| p.2).collect();
-        let mid = ranges.len() / 2;
-        let median_range = *ranges.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
-        // The centroid of a visible front lies in front of the centre: for a round cross-section
-        // of half-width r, 2r/π ≈ 0.64 r in front; move back by 0.5 r (a little less, for flat
-        // faces), as steingrasp.planning.estimate_center does.
-        let half_width = 0.5 * (umax - umin) * median_range;
-        let mirror_depth = (centroid - viewpoint).dot(&axis) + 0.5 * half_width;
+        let (lo, hi) = image_bounds(&proj);
+        let (origin, dims) = image_grid(lo, hi, pixel)?;
+        let depth = close_holes(&splat(&proj, origin, pixel, dims), dims);
+        let mirror_depth = mirror_depth(&proj, (centroid - viewpoint).dot(&axis), hi.0 - lo.0);
         Ok(Self {
             viewpoint,
             axis,
@@ -180,6 +126,115 @@ impl Occlusion {
             (thickness - behind - self.tolerance, -dir)
         }
     }
+}
+
+/// The view frame, world axes: the unit view axis from `viewpoint` to the cloud's `centroid`,
+/// and the image plane's `right` and `up` (both normal to it).
+fn view_axes(centroid: Vec3, viewpoint: Vec3) -> Result<(Vec3, Vec3, Vec3)> {
+    let axis = (centroid - viewpoint)
+        .try_normalize(1e-9)
+        .ok_or_else(|| CoreError::invalid("viewpoint coincides with the cloud's centroid"))?;
+    let helper = if axis.z.abs() < 0.9 {
+        Vec3::z()
+    } else {
+        Vec3::x()
+    };
+    let right = axis.cross(&helper).normalize();
+    let up = right.cross(&axis);
+    Ok((axis, right, up))
+}
+
+/// Each world point `(n,)` as `(u, v, range)`: its pinhole image coordinates on the plane at
+/// unit distance along the view axis (`[axis, right, up]`, world) and its distance from the
+/// viewpoint, metres. An error if a point lies behind the viewpoint.
+fn project_cloud(
+    points_world: &[Vec3],
+    viewpoint: Vec3,
+    [axis, right, up]: [Vec3; 3],
+) -> Result<Vec<(f64, f64, f64)>> {
+    let project = |p: &Vec3| -> Option<(f64, f64, f64)> {
+        let d = p - viewpoint;
+        let along = d.dot(&axis);
+        (along > 1e-6).then(|| (d.dot(&right) / along, d.dot(&up) / along, d.norm()))
+    };
+    let proj: Vec<(f64, f64, f64)> = points_world.iter().filter_map(project).collect();
+    if proj.len() < points_world.len() {
+        return Err(CoreError::invalid("viewpoint: some cloud points lie behind it; is it the camera position in the cloud's frame?"));
+    }
+    Ok(proj)
+}
+
+/// The image's bounding box `((umin, vmin), (umax, vmax))` of the projected points.
+fn image_bounds(proj: &[(f64, f64, f64)]) -> ((f64, f64), (f64, f64)) {
+    let (mut umin, mut vmin, mut umax, mut vmax) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for (u, v, _) in proj {
+        umin = umin.min(*u);
+        vmin = vmin.min(*v);
+        umax = umax.max(*u);
+        vmax = vmax.max(*v);
+    }
+    ((umin, vmin), (umax, vmax))
+}
+
+/// The depth image's lattice over the bounds `lo`, `hi` with a margin of two pixels: the
+/// image coordinates of pixel `(0, 0)` and the pixel counts `(across u, across v)`. An error
+/// when the image would be too large.
+fn image_grid(
+    (umin, vmin): (f64, f64),
+    (umax, vmax): (f64, f64),
+    pixel: f64,
+) -> Result<((f64, f64), (usize, usize))> {
+    let margin = 2.0 * pixel;
+    let origin = (umin - margin, vmin - margin);
+    let dims = (
+        ((umax - umin + 2.0 * margin) / pixel).ceil() as usize + 1,
+        ((vmax - vmin + 2.0 * margin) / pixel).ceil() as usize + 1,
+    );
+    if dims.0.checked_mul(dims.1).is_none_or(|n| n > 16_000_000) {
+        return Err(CoreError::invalid(
+            "viewpoint: the cloud spans too wide an angle for a depth map",
+        ));
+    }
+    Ok((origin, dims))
+}
+
+/// The nearest range of the projected points in each pixel (`INFINITY` where none fell), row
+/// major with `u` fastest: `dims.0 · dims.1` values.
+fn splat(
+    proj: &[(f64, f64, f64)],
+    origin: (f64, f64),
+    pixel: f64,
+    dims: (usize, usize),
+) -> Vec<f64> {
+    let mut image = vec![f64::INFINITY; dims.0 * dims.1];
+    for (u, v, r) in proj {
+        let (i, j) = (
+            ((u - origin.0) / pixel) as usize,
+            ((v - origin.1) / pixel) as usize,
+        );
+        let cell = &mut image[i + dims.0 * j];
+        *cell = cell.min(*r);
+    }
+    image
+}
+
+/// [`Occlusion::mirror_depth`]: the depth `centroid_depth` of the cloud's centroid along the
+/// view axis, moved back by half the object's estimated half-width (from the image's extent
+/// `u_span` across `u` and the median range of the points).
+fn mirror_depth(proj: &[(f64, f64, f64)], centroid_depth: f64, u_span: f64) -> f64 {
+    let mut ranges: Vec<f64> = proj.iter().map(|p| p.2).collect();
+    let mid = ranges.len() / 2;
+    let median_range = *ranges.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+    // The centroid of a visible front lies in front of the centre: for a round cross-section
+    // of half-width r, 2r/π ≈ 0.64 r in front; move back by 0.5 r (a little less, for flat
+    // faces), as steingrasp.planning.estimate_center does.
+    let half_width = 0.5 * u_span * median_range;
+    centroid_depth + 0.5 * half_width
 }
 
 /// Morphological closing of a depth image (`INFINITY` = empty): a 3×3 dilation (nearest depth

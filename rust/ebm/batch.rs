@@ -1,0 +1,250 @@
+//! The batched pass: the energies and gradients of a batch of `m` poses, each layer one matrix
+//! product over the rows of the batch.
+//!
+//! Row layouts: the gripper encoder's rows are the posed gripper points, `m·G` rows (pose `p`'s
+//! point `i` is row `p·G + i`, `G` points per preshape); from the max pool on there is one row
+//! per pose, `m` rows.
+
+use super::layers::{Dense, PointEncoder};
+use super::{pose_gradient, Ebm, ObjectFeatures, NORM_EPS};
+use crate::pose::{contract, normalize, qdot, rotate, rotate_jacobian, State, Vec3};
+use nalgebra::DMatrix;
+
+/// A pose's normalised quaternion `q̂` and the norm `‖q‖` of its `q`.
+type Quat = ([f64; 4], f64);
+
+/// The gripper encoder's layer norm over a batch, `m × F` each (`F` the gripper feature), with
+/// what its backward pass needs.
+struct LayerNormRows {
+    /// Normalised head output `(z − mean) / σ`.
+    u: DMatrix<f64>,
+    /// The output before its ReLU, `u · ln_w + ln_b`.
+    pre: DMatrix<f64>,
+    /// `1/σ` of each row, `(m,)`.
+    inv_std: Vec<f64>,
+}
+
+impl Ebm {
+    /// Energies (and gradients) of a batch of poses in one pass: every layer is one matrix
+    /// product over all posed gripper points of the batch. Same values as [`Ebm::energy_one`].
+    pub(super) fn energy_batch(
+        &self,
+        obj: &ObjectFeatures,
+        states: &[State],
+        pre: &[usize],
+        grad: bool,
+    ) -> Vec<(f64, State)> {
+        let m = states.len();
+        let g = self.gripper_points[0].len();
+        let enc = &self.gripper;
+        let (h, quats) = self.posed_rows(obj, states, pre);
+        let (h, acts) = relu_layers(&enc.layers, h);
+        let (pooled, argmax) = max_pool_rows(&h, m, g);
+        let ln = enc.layer_norm_rows(&enc.head.forward_rows(&pooled));
+        let x = joint_rows(&obj.feature, &ln.pre);
+        let (x, mlp_acts) = relu_layers(&self.mlp, x);
+        let e = self.out.forward_rows(&x);
+        if !grad {
+            return e.iter().map(|v| (*v, [0.0; 7])).collect();
+        }
+        let d = DMatrix::from_fn(m, self.out.inp, |_, j| self.out.w[j]);
+        let d = relu_layers_backward(&self.mlp, &mlp_acts, d);
+        let dz = enc.layer_norm_rows_backward(&ln, &d, obj.feature.len());
+        let dpooled = enc.head.backward_rows(&dz);
+        let dh = unpool_rows(&dpooled, &argmax, g);
+        let dh = relu_layers_backward(&enc.layers, &acts, dh);
+        self.pose_gradients(&e, &dh, &quats, pre)
+    }
+
+    /// The gripper points of each pose at its preshape, posed in the world and taken relative
+    /// to the object's centroid: `m·G × 3`, with the poses' normalised quaternions.
+    fn posed_rows(
+        &self,
+        obj: &ObjectFeatures,
+        states: &[State],
+        pre: &[usize],
+    ) -> (DMatrix<f64>, Vec<Quat>) {
+        let m = states.len();
+        let g = self.gripper_points[0].len();
+        let rows = m * g;
+        let mut h = DMatrix::<f64>::zeros(rows, 3);
+        let mut quats = Vec::with_capacity(m);
+        for (p, s) in states.iter().enumerate() {
+            let q = [s[3], s[4], s[5], s[6]];
+            let qh = normalize(&q);
+            let t = Vec3::new(s[0], s[1], s[2]) - obj.centroid;
+            for (i, lp) in self.gripper_points[pre[p]].iter().enumerate() {
+                let w = rotate(&qh, lp) + t;
+                for k in 0..3 {
+                    h[(p * g + i, k)] = w[k];
+                }
+            }
+            quats.push((qh, qdot(&q, &q).sqrt()));
+        }
+        (h, quats)
+    }
+
+    /// Each pose's energy `e` (`m × 1`) with `dE/d(t, q)`, from the gradients `dh` (`m·G × 3`)
+    /// of the centred posed gripper points: `dE/dt` sums them, `dE/dq` goes through the
+    /// rotation of each hand-frame point.
+    fn pose_gradients(
+        &self,
+        e: &DMatrix<f64>,
+        dh: &DMatrix<f64>,
+        quats: &[Quat],
+        pre: &[usize],
+    ) -> Vec<(f64, State)> {
+        let g = self.gripper_points[0].len();
+        (0..quats.len())
+            .map(|p| {
+                let (qh, norm) = quats[p];
+                let mut dt = Vec3::zeros();
+                let mut dq = [0.0; 4];
+                for (i, lp) in self.gripper_points[pre[p]].iter().enumerate() {
+                    let r = p * g + i;
+                    let dv = Vec3::new(dh[(r, 0)], dh[(r, 1)], dh[(r, 2)]);
+                    dt += dv;
+                    let c = contract(&dv, &rotate_jacobian(&qh, lp));
+                    for k in 0..4 {
+                        dq[k] += c[k];
+                    }
+                }
+                (e[(p, 0)], pose_gradient(dt, dq, &qh, norm))
+            })
+            .collect()
+    }
+}
+
+impl PointEncoder {
+    /// Layer norm of each row of the head output `z` (`m × F`), with the scale and shift.
+    fn layer_norm_rows(&self, z: &DMatrix<f64>) -> LayerNormRows {
+        let (m, f) = (z.nrows(), z.ncols());
+        let mut u = DMatrix::<f64>::zeros(m, f);
+        let mut pre = DMatrix::<f64>::zeros(m, f);
+        let mut inv_std = vec![0.0; m];
+        for p in 0..m {
+            let row = z.row(p);
+            let mean = row.sum() / f as f64;
+            let var = row.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / f as f64;
+            inv_std[p] = 1.0 / (var + NORM_EPS).sqrt();
+            for c in 0..f {
+                u[(p, c)] = (z[(p, c)] - mean) * inv_std[p];
+                pre[(p, c)] = u[(p, c)] * self.ln_w[c] + self.ln_b[c];
+            }
+        }
+        LayerNormRows { u, pre, inv_std }
+    }
+
+    /// Gradients of the head output (`m × F`) from those of the joint input `d`
+    /// (`m × (fo + F)`, the gripper feature in the columns from `fo`), back through the ReLU
+    /// and the layer norm, row by row: `dz = (du − mean(du) − u·mean(du·u)) / σ`.
+    fn layer_norm_rows_backward(
+        &self,
+        ln: &LayerNormRows,
+        d: &DMatrix<f64>,
+        fo: usize,
+    ) -> DMatrix<f64> {
+        let (m, f) = (ln.u.nrows(), ln.u.ncols());
+        let mut dz = DMatrix::<f64>::zeros(m, f);
+        for p in 0..m {
+            let du: Vec<f64> = (0..f)
+                .map(|c| {
+                    if ln.pre[(p, c)] > 0.0 {
+                        d[(p, fo + c)] * self.ln_w[c]
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let mean_du = du.iter().sum::<f64>() / f as f64;
+            let mean_duu = (0..f).map(|c| du[c] * ln.u[(p, c)]).sum::<f64>() / f as f64;
+            for c in 0..f {
+                dz[(p, c)] = (du[c] - mean_du - ln.u[(p, c)] * mean_duu) * ln.inv_std[p];
+            }
+        }
+        dz
+    }
+}
+
+/// Rows `x` through `layers`, each followed by a ReLU: the output and each layer's
+/// post-ReLU activations (for [`relu_layers_backward`]).
+fn relu_layers(layers: &[Dense], mut x: DMatrix<f64>) -> (DMatrix<f64>, Vec<DMatrix<f64>>) {
+    let mut acts = Vec::with_capacity(layers.len());
+    for layer in layers {
+        let mut y = layer.forward_rows(&x);
+        y.apply(|v| *v = v.max(0.0));
+        acts.push(y.clone());
+        x = y;
+    }
+    (x, acts)
+}
+
+/// Row gradients `d` of the output of [`relu_layers`] back to its input, given its
+/// activations `acts`.
+fn relu_layers_backward(
+    layers: &[Dense],
+    acts: &[DMatrix<f64>],
+    mut d: DMatrix<f64>,
+) -> DMatrix<f64> {
+    for (layer, act) in layers.iter().zip(acts).rev() {
+        d.zip_apply(act, |dv, a| {
+            if a <= 0.0 {
+                *dv = 0.0
+            }
+        });
+        d = layer.backward_rows(&d);
+    }
+    d
+}
+
+/// Max over each pose's `g` point rows of `h` (`m·g × C`): the pooled features `m × C` and,
+/// row-major `m × C`, the point (`0..g`) that gave each maximum.
+fn max_pool_rows(h: &DMatrix<f64>, m: usize, g: usize) -> (DMatrix<f64>, Vec<usize>) {
+    let last = h.ncols();
+    let mut pooled = DMatrix::<f64>::zeros(m, last);
+    let mut argmax = vec![0usize; m * last];
+    for j in 0..last {
+        let col = h.column(j);
+        for p in 0..m {
+            let (mut best, mut at) = (f64::NEG_INFINITY, 0);
+            for i in 0..g {
+                if col[p * g + i] > best {
+                    best = col[p * g + i];
+                    at = i;
+                }
+            }
+            pooled[(p, j)] = best;
+            argmax[p * last + j] = at;
+        }
+    }
+    (pooled, argmax)
+}
+
+/// The gradients of the pooled features (`m × C`) sent back to the maximising point rows:
+/// `m·g × C`, zero elsewhere.
+fn unpool_rows(dpooled: &DMatrix<f64>, argmax: &[usize], g: usize) -> DMatrix<f64> {
+    let (m, last) = (dpooled.nrows(), dpooled.ncols());
+    let mut dh = DMatrix::<f64>::zeros(m * g, last);
+    for p in 0..m {
+        for j in 0..last {
+            dh[(p * g + argmax[p * last + j], j)] += dpooled[(p, j)];
+        }
+    }
+    dh
+}
+
+/// The energy head's input `m × (fo + F)`: the object feature `(fo,)` in every row, then the
+/// ReLU of the gripper feature's pre-activation `pre` (`m × F`).
+fn joint_rows(object: &[f64], pre: &DMatrix<f64>) -> DMatrix<f64> {
+    let (m, f, fo) = (pre.nrows(), pre.ncols(), object.len());
+    let mut x = DMatrix::<f64>::zeros(m, fo + f);
+    for p in 0..m {
+        for c in 0..fo {
+            x[(p, c)] = object[c];
+        }
+        for c in 0..f {
+            x[(p, fo + c)] = pre[(p, c)].max(0.0);
+        }
+    }
+    x
+}
