@@ -63,13 +63,8 @@ def render_trial(
     scene_kw, trial = split_params(params)
     model, h = build_scene(mesh, pose, table_z, **scene_kw)
     data = mujoco.MjData(model)
-    if see_through:
-        model.geom_rgba[model.geom_bodyid == h.object_body, 3] = 0.45
-    model.vis.headlight.ambient[:] = 0.35
-    model.vis.headlight.diffuse[:] = 0.7
-    cam = mujoco.MjvCamera()
-    cam.lookat[:] = pose[:3, 3] + [0.0, 0.0, 0.18 * distance / 0.9]
-    cam.distance, cam.azimuth, cam.elevation = float(distance), 135.0, -15.0
+    _style_scene(model, h, see_through)
+    cam = _camera(pose, distance)
     frames, names = [], []
     with mujoco.Renderer(model, *size) as r:
 
@@ -82,6 +77,44 @@ def render_trial(
     if caption is None:
         matplotlib.image.imsave(Path(path), np.concatenate(frames, axis=1))
         return out
+    _save_captioned_sheet(path, frames, names, f"{caption}\n{_outcome_line(out)}")
+    return out
+
+
+def _style_scene(model, h, see_through: bool) -> None:
+    """Brighten the headlight and, with ``see_through``, make the object half transparent."""
+    if see_through:
+        model.geom_rgba[model.geom_bodyid == h.object_body, 3] = 0.45
+    model.vis.headlight.ambient[:] = 0.35
+    model.vis.headlight.diffuse[:] = 0.7
+
+
+def _camera(object_pose: np.ndarray, distance: float) -> mujoco.MjvCamera:
+    """A free camera ``distance`` m from the object, from (azimuth 135°, elevation -15°),
+    looking at a point above the (4, 4) world ``object_pose``'s origin (raised with the
+    distance, so the lift stays in frame)."""
+    cam = mujoco.MjvCamera()
+    cam.lookat[:] = object_pose[:3, 3] + [0.0, 0.0, 0.18 * distance / 0.9]
+    cam.distance, cam.azimuth, cam.elevation = float(distance), 135.0, -15.0
+    return cam
+
+
+def _outcome_line(out: Outcome) -> str:
+    """The outcome's reason, with how deep the hand went into something at the grasp pose."""
+    depth = (
+        ""
+        if not np.isfinite(out.grasp_penetration)
+        else (
+            f"; deepest at the grasp pose {out.grasp_penetration * 1000:.1f} mm"
+            + (f" into the {out.penetrated}" if out.penetrated else "")
+        )
+    )
+    return f"{out.reason.replace('_', ' ')}{depth}"
+
+
+def _save_captioned_sheet(path, frames: list, names: list[str], suptitle: str) -> None:
+    """Write the (height, width, 3) ``frames`` side by side as a PNG figure at ``path``, each
+    titled by its phase name, under ``suptitle``."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -92,14 +125,5 @@ def render_trial(
         ax.imshow(img)
         ax.set_title(name, fontsize=8)
         ax.set_axis_off()
-    depth = (
-        ""
-        if not np.isfinite(out.grasp_penetration)
-        else (
-            f"; deepest at the grasp pose {out.grasp_penetration * 1000:.1f} mm"
-            + (f" into the {out.penetrated}" if out.penetrated else "")
-        )
-    )
-    fig.suptitle(f"{caption}\n{out.reason.replace('_', ' ')}{depth}", fontsize=8)
+    fig.suptitle(suptitle, fontsize=8)
     fig.savefig(Path(path), dpi=110)
-    return out
