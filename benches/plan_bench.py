@@ -199,36 +199,7 @@ def bench_steps(
             sdf=sdf,
             kdtree_workers=kdtree_workers,
         )
-        for _ in range(2):
-            core.step()
-            ref.step()
-        core_s: list[float] = []
-        ref_s: list[float] = []
-        # Blocks of back-to-back steps, alternating core and reference blocks: a planner runs
-        # its steps back to back (rayon's workers stay awake), and alternating the blocks
-        # still spreads any change of machine load over both.
-        # Each block starts with one untimed step, so both are timed in their steady state
-        # (rayon's workers park while numpy runs; a planner keeps them busy).
-        block = max(1, reps // 4)
-        while len(core_s) < reps:
-            core.step()
-            for _ in range(block):
-                t0 = time.perf_counter()
-                core.step()
-                core_s.append(time.perf_counter() - t0)
-            ref.step()
-            for _ in range(block):
-                t0 = time.perf_counter()
-                ref.step()
-                ref_s.append(time.perf_counter() - t0)
-        row = {
-            "particles": j,
-            "core_s": core_s,
-            "reference_s": ref_s,
-            "core_median_s": statistics.median(core_s),
-            "reference_median_s": statistics.median(ref_s),
-        }
-        row["ratio"] = row["reference_median_s"] / row["core_median_s"]
+        row = _step_row(j, *_time_alternating(core, ref, reps))
         out.append(row)
         log(
             f"step J={j:4d}: Rust core {row['core_median_s'] * 1e3:8.3f} ms, numpy reference "
@@ -236,6 +207,47 @@ def bench_steps(
             f"(medians of {reps})"
         )
     return out
+
+
+def _time_alternating(core, ref, reps: int) -> tuple[list[float], list[float]]:
+    """``(core_s, reference_s)``: at least ``reps`` timed steps of each, after two warm-up steps
+    each, in alternating blocks (see :func:`bench_steps`)."""
+    for _ in range(2):
+        core.step()
+        ref.step()
+    core_s: list[float] = []
+    ref_s: list[float] = []
+    # Blocks of back-to-back steps, alternating core and reference blocks: a planner runs
+    # its steps back to back (rayon's workers stay awake), and alternating the blocks
+    # still spreads any change of machine load over both.
+    # Each block starts with one untimed step, so both are timed in their steady state
+    # (rayon's workers park while numpy runs; a planner keeps them busy).
+    block = max(1, reps // 4)
+    while len(core_s) < reps:
+        core.step()
+        for _ in range(block):
+            t0 = time.perf_counter()
+            core.step()
+            core_s.append(time.perf_counter() - t0)
+        ref.step()
+        for _ in range(block):
+            t0 = time.perf_counter()
+            ref.step()
+            ref_s.append(time.perf_counter() - t0)
+    return core_s, ref_s
+
+
+def _step_row(j: int, core_s: list[float], ref_s: list[float]) -> dict:
+    """One J's row of :func:`bench_steps`: the step times, their medians and the ratio."""
+    row = {
+        "particles": j,
+        "core_s": core_s,
+        "reference_s": ref_s,
+        "core_median_s": statistics.median(core_s),
+        "reference_median_s": statistics.median(ref_s),
+    }
+    row["ratio"] = row["reference_median_s"] / row["core_median_s"]
+    return row
 
 
 def markdown_tables(result: dict) -> str:
@@ -331,6 +343,42 @@ def main(argv: list[str] | None = None) -> int:
     int
         The exit status.
     """
+    args = _parse_args(argv)
+    result: dict = {"machine": machine_info(), "load_before": load_average(), "runs": args.runs}
+    m = result["machine"]
+    log(
+        f"machine: {m['cpu_count']} CPUs ({m['cpu_model']}), numpy {m['numpy']}, "
+        f"scipy {m['scipy']}, steingrasp {m['steingrasp']}, load {result['load_before']}"
+    )
+    gripper = load_gripper()
+    clouds = bundled_clouds(args.views)
+    if not clouds:
+        log(f"no bundled cloud matches --views {args.views!r}")
+        return 2
+    result["plans"] = _bench_plans(clouds, args.runs)
+    step_points = _step_cloud(args.particles)
+    result["steps"] = {
+        "points": len(step_points),
+        "preshape": STEP_PRESHAPE,
+        "reps": args.step_reps,
+        "kdtree_workers": args.kdtree_workers,
+        "rows": bench_steps(
+            step_points,
+            gripper,
+            args.particles,
+            args.step_reps,
+            STEP_PRESHAPE,
+            args.kdtree_workers,
+        ),
+    }
+    result["sanity"] = sanity_check(step_points, gripper, STEP_PRESHAPE, 64)
+    result["load_after"] = load_average()
+    _report(result, args.json)
+    return 0
+
+
+def _parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """The command line, checked (an argparse error unless the repetitions are positive)."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=7, help="timed plans per cloud (>= 5)")
     ap.add_argument("--step-reps", type=int, default=20, help="timed steps per J (>= 5)")
@@ -356,25 +404,17 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--runs and --step-reps must be positive")
     if args.runs < 5 or args.step_reps < 5:
         log("note: fewer than 5 repetitions; medians are noisy")
+    return args
 
-    result: dict = {"machine": machine_info(), "load_before": load_average(), "runs": args.runs}
-    m = result["machine"]
-    log(
-        f"machine: {m['cpu_count']} CPUs ({m['cpu_model']}), numpy {m['numpy']}, "
-        f"scipy {m['scipy']}, steingrasp {m['steingrasp']}, load {result['load_before']}"
-    )
-    gripper = load_gripper()
-    clouds = bundled_clouds(args.views)
-    if not clouds:
-        log(f"no bundled cloud matches --views {args.views!r}")
-        return 2
 
-    log(f"AS-ICP plan on {len(clouds)} clouds, 1 warm-up + {args.runs} runs each")
-    result["plans"] = []
+def _bench_plans(clouds: list[tuple[str, str, Path]], runs: int) -> list[dict]:
+    """:func:`bench_plan` on every cloud, logging each: one row per cloud."""
+    log(f"AS-ICP plan on {len(clouds)} clouds, 1 warm-up + {runs} runs each")
+    plans = []
     for obj, view, path in clouds:
         points = steingrasp.load_cloud(path)
-        r = {"object": obj, "view": view, "points": len(points), **bench_plan(points, args.runs)}
-        result["plans"].append(r)
+        r = {"object": obj, "view": view, "points": len(points), **bench_plan(points, runs)}
+        plans.append(r)
         b = r["timing_s_median"]
         log(
             f"plan {obj}/{view} ({len(points)} pts): median {r['median_s']:.3f} s "
@@ -382,40 +422,31 @@ def main(argv: list[str] | None = None) -> int:
             f"ranking {b.get('ranking_s', float('nan')):.3f} s, "
             f"{r['collision_free']}/{r['grasps']} collision-free"
         )
+    return plans
 
+
+def _step_cloud(particles: list[int]) -> np.ndarray:
+    """The cloud of the step benchmark (:data:`STEP_OBJECT`, :data:`STEP_VIEW`), logged."""
     step_path = asset_dir() / "objects" / STEP_OBJECT / "views" / STEP_VIEW / "cloud.ply"
     step_points = steingrasp.load_cloud(step_path)
     log(
         f"SVGD step on {STEP_OBJECT}/{STEP_VIEW} ({len(step_points)} pts), preshape "
-        f"{STEP_PRESHAPE}, J = {args.particles}"
+        f"{STEP_PRESHAPE}, J = {particles}"
     )
-    result["steps"] = {
-        "points": len(step_points),
-        "preshape": STEP_PRESHAPE,
-        "reps": args.step_reps,
-        "kdtree_workers": args.kdtree_workers,
-        "rows": bench_steps(
-            step_points,
-            gripper,
-            args.particles,
-            args.step_reps,
-            STEP_PRESHAPE,
-            args.kdtree_workers,
-        ),
-    }
-    result["sanity"] = sanity_check(step_points, gripper, STEP_PRESHAPE, 64)
-    result["load_after"] = load_average()
+    return step_points
 
+
+def _report(result: dict, json_path: Path | None) -> None:
+    """Prints the tables and the verdicts (stored in ``result``); writes ``json_path`` if any."""
     print()
     print(markdown_tables(result))
     print()
     result["verdicts"] = verdicts(result)
     for line in result["verdicts"]:
         print(line)
-    if args.json is not None:
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
-        log(f"wrote {args.json}")
-    return 0
+    if json_path is not None:
+        json_path.write_text(json.dumps(result, indent=2) + "\n")
+        log(f"wrote {json_path}")
 
 
 if __name__ == "__main__":

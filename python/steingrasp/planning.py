@@ -91,84 +91,91 @@ def plan(
     Parameters
     ----------
     cloud : (n, 3) float array-like, or a path (.ply, .pcd, .npy, .npz, .xyz, .txt)
-        The object's observed points, world frame (+z up), metres. Segment the object first:
-        every point is treated as the object.
+        The object's observed points (segmented: all are the object), world frame (+z up), m.
     method : str
-        One of :data:`METHODS`: ``"as-icp"`` (no model, no torch), ``"proposals"`` (the
-        heuristic proposals of :mod:`steingrasp.proposals`, ranked by the same checks as
-        AS-ICP's particles; no model), ``"as-icp+proposals"`` (both in one pool),
-        ``"as-icp+ebm"`` (the default, :data:`DEFAULT_METHOD`: AS-ICP's grasps ordered by two
-        energy models), ``"ebm"``, ``"hybrid-metrics"``,
-        ``"hybrid"`` (the paper's), ``"hybrid+cost"``, ``"hybrid+fallback"``,
-        ``"hybrid+cost+fallback"``, ``"hybrid+rerank"`` or ``"hybrid+rerank3"``;
-        :mod:`steingrasp.methods` says what each does. The learned methods take
+        One of :data:`METHODS` (:mod:`steingrasp.methods` says what each does): the default
+        ``"as-icp+ebm"`` orders AS-ICP's grasps by two energy models; ``"as-icp"`` and
+        ``"proposals"`` use no model; ``"hybrid"`` is the paper's. The learned methods take
         ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path
-        A bundled gripper name or a ``gripper.json``.
-    particles : int
-        Particles per preshape (AS-ICP optimises one group per preshape).
-    iterations : int
-        SVGD iterations.
+        A bundled gripper's name or a ``gripper.json``.
+    particles, iterations : int
+        Particles per preshape (AS-ICP optimises one group per preshape); SVGD iterations.
     seed : int
         Seed of every random draw: the same seed gives the same grasps on any thread count.
     top : int, optional
-        Keep only the best ``top`` grasps.
+        Keep the best ``top`` grasps only.
     table_z : float, optional
-        Height of the table plane; the lowest point of the cloud by default.
+        Height of the table plane (the cloud's lowest point by default).
     centroid : (3,) float, optional
-        The object's centre for the TCP pull; by default :func:`estimate_center` when a
-        viewpoint is given, else the cloud's centroid.
+        The object's centre for the TCP pull; :func:`estimate_center` with a viewpoint, else the
+        cloud's centroid.
     max_points : int
         Larger clouds are voxel-downsampled first.
     threads : int, optional
-        Worker threads of the core (all cores by default).
-    progress : bool
-        Show a progress bar.
+        Worker threads of the core (all cores by default); ``progress`` shows a progress bar.
     viewpoint : (3,) float, optional
-        The camera position in the cloud's frame. When given, the space behind the observed
-        surface (which may be solid) is an obstacle too, so no finger is planned inside the
-        unseen part of the object. Strongly recommended for single-view clouds.
+        The camera position in the cloud's frame (strongly recommended): the space behind the
+        observed surface is then an obstacle too, so no finger is planned inside the unseen part.
     occlusion_tolerance : float
-        Depth behind the observed surface that a gripper point may reach, metres.
+        How deep behind the observed surface a gripper point may reach, m.
     **params
-        Further planner parameters (see ``steingrasp._core.SteinIcp``), e.g. ``cutoff``,
-        ``batch``, ``learning_rate``, ``bandwidth_t``, ``collision_margin``,
+        Further parameters of ``steingrasp._core.SteinIcp``, e.g. ``cutoff``, ``learning_rate``,
         ``centroid_weight`` (:data:`VIEW_CENTROID_WEIGHT` when a viewpoint is given).
 
     Returns
     -------
     GraspSet
-        Best first. ``as-icp``: grasps that are collision-free and hold cloud points between the
-        pads (at least ``min_points_in_grasp``, default 10), then the other collision-free ones,
-        then the rest; each class by ascending matching error. The learned methods: collision-free
-        first, then by energy; ``hybrid+rerank``: the grasps its looser gate passes first
-        (:func:`steingrasp.methods.ordering.rerank_gate`), then by two models' energies (three for
-        ``hybrid+rerank3``), so its top grasp may be flagged ``collision_free = False`` (a
-        contact of up to 5 mm, or a finger in the unseen space).
+        Best first. ``as-icp``: collision-free grasps that hold at least ``min_points_in_grasp``
+        (10) cloud points between the pads, then the other collision-free ones, then the rest,
+        each by matching error. The learned methods: collision-free first, then by energy; the
+        re-ranking methods' looser gate (:func:`steingrasp.methods.ordering.rerank_gate`) may
+        put a grasp flagged ``collision_free = False`` on top.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; available: {', '.join(METHODS)}")
-    _check_count(particles, "particles", minimum=1)
-    _check_count(iterations, "iterations", minimum=1)
-    _check_count(seed, "seed", minimum=0)
-    if threads is not None:
-        _check_count(threads, "threads", minimum=1)
-    if top is not None:
-        _check_count(top, "top", minimum=0)
+    return _plan(
+        cloud=cloud,
+        method=method,
+        gripper=gripper,
+        particles=particles,
+        iterations=iterations,
+        seed=seed,
+        top=top,
+        table_z=table_z,
+        centroid=centroid,
+        max_points=max_points,
+        threads=threads,
+        progress=progress,
+        viewpoint=viewpoint,
+        occlusion_tolerance=occlusion_tolerance,
+        params=params,
+    )
+
+
+def _plan(
+    *,
+    cloud,
+    method: str,
+    gripper: str | Path,
+    particles: int,
+    iterations: int,
+    seed: int,
+    top: int | None,
+    table_z: float | None,
+    centroid,
+    max_points: int,
+    threads: int | None,
+    progress: bool,
+    viewpoint,
+    occlusion_tolerance: float,
+    params: dict,
+) -> GraspSet:
+    """:func:`plan`'s work: checks the inputs, prepares the cloud, runs the method, packs."""
+    _check_method(method)
+    _check_counts(particles, iterations, seed, threads, top)
     t0 = time.perf_counter()
-    raw = load_cloud(cloud) if isinstance(cloud, (str, Path)) else as_cloud(cloud)
-    pts = prepare_cloud(raw, max_points=max_points, seed=seed)
-    # The table from the full cloud: downsampling lifts the lowest point by up to half a voxel.
-    table = float(raw[:, 2].min()) if table_z is None else float(table_z)
-    if not np.isfinite(table):
-        raise ValueError(f"table_z must be finite, got {table_z}")
-    if centroid is not None:
-        centroid = _point3(centroid, "centroid")
-    if viewpoint is not None:
-        viewpoint = _point3(viewpoint, "viewpoint")
-        if centroid is None:
-            centroid = estimate_center(pts, viewpoint).tolist()
-        params.setdefault("centroid_weight", VIEW_CENTROID_WEIGHT)
+    raw, pts = _checked_cloud(cloud, max_points, seed)
+    table = _checked_table(raw, table_z)
+    centroid, viewpoint = _checked_view(pts, centroid, viewpoint, params)
     model = load_gripper(gripper)
     t1 = time.perf_counter()
     core_params = {"particles": int(particles), "iterations": int(iterations), "seed": int(seed)}
@@ -196,6 +203,52 @@ def plan(
         "centroid": centroid,
     }
     return grasps if top is None else grasps.top(int(top))
+
+
+def _check_method(method: str) -> None:
+    """Raises ValueError unless ``method`` is one of :data:`METHODS`."""
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; available: {', '.join(METHODS)}")
+
+
+def _check_counts(particles, iterations, seed, threads, top) -> None:
+    """Raises ValueError unless the integer arguments of :func:`plan` are in range."""
+    _check_count(particles, "particles", minimum=1)
+    _check_count(iterations, "iterations", minimum=1)
+    _check_count(seed, "seed", minimum=0)
+    if threads is not None:
+        _check_count(threads, "threads", minimum=1)
+    if top is not None:
+        _check_count(top, "top", minimum=0)
+
+
+def _checked_cloud(cloud, max_points: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(raw, prepared)``: the checked cloud as given and its downsampled copy."""
+    raw = load_cloud(cloud) if isinstance(cloud, (str, Path)) else as_cloud(cloud)
+    return raw, prepare_cloud(raw, max_points=max_points, seed=seed)
+
+
+def _checked_table(raw: np.ndarray, table_z) -> float:
+    """The table height: ``table_z``, or the lowest point of the full cloud (downsampling lifts
+    the lowest point by up to half a voxel); ValueError unless finite."""
+    table = float(raw[:, 2].min()) if table_z is None else float(table_z)
+    if not np.isfinite(table):
+        raise ValueError(f"table_z must be finite, got {table_z}")
+    return table
+
+
+def _checked_view(pts: np.ndarray, centroid, viewpoint, params: dict):
+    """``(centroid, viewpoint)`` checked; with a viewpoint, the centroid defaults to
+    :func:`estimate_center` and ``params["centroid_weight"]`` to :data:`VIEW_CENTROID_WEIGHT`
+    (set in ``params``)."""
+    if centroid is not None:
+        centroid = _point3(centroid, "centroid")
+    if viewpoint is not None:
+        viewpoint = _point3(viewpoint, "viewpoint")
+        if centroid is None:
+            centroid = estimate_center(pts, viewpoint).tolist()
+        params.setdefault("centroid_weight", VIEW_CENTROID_WEIGHT)
+    return centroid, viewpoint
 
 
 def plan_many(clouds, progress: bool = False, viewpoints=None, **kwargs) -> list[GraspSet]:

@@ -117,38 +117,9 @@ def _plan_one(args: argparse.Namespace, output) -> int:
     """Plans one cloud (or depth image) into ``output``; prints unless quiet."""
     import numpy as np
 
-    from ..grippers import load_description
-    from ..planning import plan
-
     cloud, viewpoint = _camera_input(args)
-    viewpoint = args.viewpoint if args.viewpoint is not None else viewpoint
-    table_z = args.table_z
-    view_file = Path(args.cloud).with_name("view.json") if args.cloud else Path("")
-    if args.camera_pose is None and view_file.is_file():
-        # A cloud written by `steingrasp views` sits beside its scene description.
-        scene = read_scene(view_file)
-        if table_z is None:
-            table_z = scene["table_z"]
-        if viewpoint is None and not args.no_occlusion:
-            viewpoint = scene["camera"]
-        if not (args.quiet or args.json):
-            print(f"using the table height and camera position of {view_file}")
-    if args.no_occlusion:
-        viewpoint = None
-    grasps = plan(
-        cloud,
-        method=args.method,
-        gripper=args.gripper,
-        particles=args.particles,
-        iterations=args.iterations,
-        seed=args.seed,
-        table_z=table_z,
-        max_points=args.max_points,
-        viewpoint=viewpoint,
-        threads=args.threads,
-        progress=not (args.quiet or args.json),
-        **({"model": args.model} if args.method != "as-icp" and args.model else {}),
-    )
+    table_z, viewpoint = _scene_hints(args, viewpoint)
+    grasps = _run_plan(args, cloud, table_z, viewpoint)
     grasps.meta["cloud_file"] = str(args.cloud or args.depth)
     free = int(grasps.collision_free.sum())
     if args.strict:
@@ -169,36 +140,9 @@ def _plan_one(args: argparse.Namespace, output) -> int:
 
         print(json.dumps({**kept.to_dict(), "output": str(output)}))
     if not (args.quiet or args.json):
-        print(
-            f"planned {len(grasps)} grasps ({free} collision-free) on "
-            f"{grasps.meta['points_used']} points in "
-            f"{grasps.timing_s['total_s']:.2f} s; wrote the best {len(kept)} to {output}"
-        )
-        parts = ", ".join(
-            f"{k[:-2]} {v:.2f} s" for k, v in grasps.timing_s.items() if k != "total_s"
-        )
-        print(f"  timing: {parts}")
-        for i in range(min(5, len(kept))):
-            t = kept.tcp[i]
-            print(
-                f"  #{i + 1}: tcp ({t[0]:+.3f}, {t[1]:+.3f}, {t[2]:+.3f}) m  width "
-                f"{kept.widths[i] * 1000:.1f} mm  score {kept.scores[i]:.3f}  "
-                f"{'collision-free' if kept.collision_free[i] else 'flagged by the strict check'}"
-            )
+        _print_summary(grasps, kept, free, output)
     if args.render:
-        from ..viz import render_grasps
-
-        table = grasps.meta["table_z"]
-        path = render_grasps(
-            cloud,
-            kept,
-            load_description(args.gripper),
-            args.render,
-            top=min(5, len(kept)),
-            table_z=table,
-        )
-        if not (args.quiet or args.json):
-            print(f"wrote {path}")
+        _render(args, cloud, grasps, kept)
     if free == 0:
         print(
             f"warning: no collision-free grasp was found ({args.cloud or args.depth})",
@@ -208,9 +152,96 @@ def _plan_one(args: argparse.Namespace, output) -> int:
     return EXIT_OK
 
 
+def _scene_hints(args: argparse.Namespace, viewpoint):
+    """``(table_z, viewpoint)``: the flags', else those of a ``view.json`` beside the cloud
+    (written by ``steingrasp views``), else the camera's viewpoint; none with --no-occlusion."""
+    viewpoint = args.viewpoint if args.viewpoint is not None else viewpoint
+    table_z = args.table_z
+    view_file = Path(args.cloud).with_name("view.json") if args.cloud else Path("")
+    if args.camera_pose is None and view_file.is_file():
+        # A cloud written by `steingrasp views` sits beside its scene description.
+        scene = read_scene(view_file)
+        if table_z is None:
+            table_z = scene["table_z"]
+        if viewpoint is None and not args.no_occlusion:
+            viewpoint = scene["camera"]
+        if not (args.quiet or args.json):
+            print(f"using the table height and camera position of {view_file}")
+    if args.no_occlusion:
+        viewpoint = None
+    return table_z, viewpoint
+
+
+def _run_plan(args: argparse.Namespace, cloud, table_z, viewpoint):
+    """:func:`steingrasp.planning.plan` with the command's arguments."""
+    from ..planning import plan
+
+    return plan(
+        cloud,
+        method=args.method,
+        gripper=args.gripper,
+        particles=args.particles,
+        iterations=args.iterations,
+        seed=args.seed,
+        table_z=table_z,
+        max_points=args.max_points,
+        viewpoint=viewpoint,
+        threads=args.threads,
+        progress=not (args.quiet or args.json),
+        **({"model": args.model} if args.method != "as-icp" and args.model else {}),
+    )
+
+
+def _print_summary(grasps, kept, free: int, output) -> None:
+    """Prints the counts, the timing and the best five grasps of a plan."""
+    print(
+        f"planned {len(grasps)} grasps ({free} collision-free) on "
+        f"{grasps.meta['points_used']} points in "
+        f"{grasps.timing_s['total_s']:.2f} s; wrote the best {len(kept)} to {output}"
+    )
+    parts = ", ".join(f"{k[:-2]} {v:.2f} s" for k, v in grasps.timing_s.items() if k != "total_s")
+    print(f"  timing: {parts}")
+    for i in range(min(5, len(kept))):
+        t = kept.tcp[i]
+        print(
+            f"  #{i + 1}: tcp ({t[0]:+.3f}, {t[1]:+.3f}, {t[2]:+.3f}) m  width "
+            f"{kept.widths[i] * 1000:.1f} mm  score {kept.scores[i]:.3f}  "
+            f"{'collision-free' if kept.collision_free[i] else 'flagged by the strict check'}"
+        )
+
+
+def _render(args: argparse.Namespace, cloud, grasps, kept) -> None:
+    """Draws the cloud and the best five grasps into ``--render``."""
+    from ..grippers import load_description
+    from ..viz import render_grasps
+
+    table = grasps.meta["table_z"]
+    path = render_grasps(
+        cloud,
+        kept,
+        load_description(args.gripper),
+        args.render,
+        top=min(5, len(kept)),
+        table_z=table,
+    )
+    if not (args.quiet or args.json):
+        print(f"wrote {path}")
+
+
 def add_plan_parser(sub) -> None:
     """The ``plan`` command."""
     pl = sub.add_parser("plan", help="plan grasps on a point-cloud file")
+    # The order of these calls is the order of --help.
+    _add_input_arguments(pl)
+    _add_output_arguments(pl)
+    _add_method_arguments(pl)
+    _add_scene_arguments(pl)
+    _add_reporting_arguments(pl)
+    pl.set_defaults(func=_cmd_plan)
+
+
+def _add_input_arguments(pl) -> None:
+    """The input: cloud files, or a depth image with its camera."""
     pl.add_argument(
         "cloud",
         nargs="*",
@@ -252,6 +283,10 @@ def add_plan_parser(sub) -> None:
         default=None,
         help="segmentation mask of --depth (.png or .npy, non-zero = the object)",
     )
+
+
+def _add_output_arguments(pl) -> None:
+    """The grasp file, its format and frame, and the picture."""
     pl.add_argument("-o", "--output", default="grasps.json", help="grasp file to write")
     pl.add_argument(
         "--format",
@@ -269,6 +304,10 @@ def add_plan_parser(sub) -> None:
         "(same axes, origin between the pads) (default: hand)",
     )
     pl.add_argument("--render", metavar="PNG", help="also draw the cloud and the best grasps")
+
+
+def _add_method_arguments(pl) -> None:
+    """The method, its model and gripper, and the planner's parameters."""
     pl.add_argument(
         "--method",
         default=None,
@@ -287,6 +326,10 @@ def add_plan_parser(sub) -> None:
     pl.add_argument("--iterations", type=int, default=100, help="SVGD iterations")
     pl.add_argument("--seed", type=int, default=0)
     pl.add_argument("--top", type=int, default=10, help="grasps to write (0: all)")
+
+
+def _add_scene_arguments(pl) -> None:
+    """The table and the viewpoint, the strict check, the cloud size and the threads."""
     pl.add_argument(
         "--table-z",
         type=float,
@@ -319,10 +362,13 @@ def add_plan_parser(sub) -> None:
         help="voxel-downsample larger clouds to at most this many points",
     )
     pl.add_argument("--threads", type=int, default=None, help="worker threads (default: all)")
+
+
+def _add_reporting_arguments(pl) -> None:
+    """What is printed."""
     pl.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     pl.add_argument(
         "--json",
         action="store_true",
         help="print the written grasps as one JSON object on stdout (for scripts)",
     )
-    pl.set_defaults(func=_cmd_plan)

@@ -171,63 +171,24 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
     cfg = config or TrainConfig()
     torch.manual_seed(cfg.seed)
     widths = np.asarray(gripper.widths)
-    train_shards = [s for s in shards if not is_validation_group(group_name(s))]
-    val_shards = [s for s in shards if is_validation_group(group_name(s))]
-    if not train_shards:
-        raise ValueError("no training groups (all were held out)")
+    train_shards, val_shards = _split_shards(shards)
     pairs = build_pairs(train_shards, widths, cfg.variant, cfg.seed)
-    grip = torch.as_tensor(gripper_local_points(gripper), dtype=torch.float32)
-    clouds = torch.as_tensor(pairs["clouds"])
-    centroids = clouds.mean(dim=1)
-    centred = clouds - centroids[:, None, :]
-    arrays = {k: torch.as_tensor(pairs[k]) for k in ("group", "pos", "pos_pre", "neg", "neg_pre")}
-    groups = pairs["group"]
-    n = len(groups)
-    data = _PairData(grip, centred, centroids, arrays, groups)
+    data = _pair_data(pairs, gripper)
     net = EnergyModel()
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-    ebm = GraspEBM(net, grip.numpy(), widths, {"variant": cfg.variant})
+    ebm = GraspEBM(net, data.grip.numpy(), widths, {"variant": cfg.variant})
     history, t0 = [], time.perf_counter()
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        per_epoch = len(group_batches(groups, cfg.batch, np.random.default_rng(0)))
-        bar = tqdm(total=cfg.epochs * per_epoch, desc="train", unit="batch")
+    bar = _progress_bar(data.groups, cfg) if progress else None
     rng = np.random.default_rng(cfg.seed)
     for epoch in range(cfg.epochs):
-        net.train()
-        total, correct, seen = 0.0, 0, 0
-        for idx_np in group_batches(groups, cfg.batch, rng):
-            pair = data.energies(net, idx_np)
-            if pair is None:
-                continue
-            e_pos, e_neg = pair
-            loss = F.softplus(e_pos - e_neg).mean()
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += float(loss.detach()) * len(idx_np)
-            correct += int((e_pos < e_neg).sum())
-            seen += len(idx_np)
-            if bar is not None:
-                bar.update()
-                bar.set_postfix(loss=f"{total / seen:.3f}")
-        row = {"epoch": epoch + 1, "loss": total / seen, "pair_accuracy": correct / seen}
+        row = {"epoch": epoch + 1, **_train_epoch(net, opt, data, cfg.batch, rng, bar)}
         ebm.model = net.eval()
         if val_shards:
             row.update({f"val_{k}": v for k, v in evaluate_groups(ebm, val_shards).items()})
         row["elapsed_s"] = time.perf_counter() - t0
         history.append(row)
         if bar is not None:
-            bar.write(
-                f"epoch {epoch + 1}: loss {row['loss']:.4f}, pairs {row['pair_accuracy']:.3f}"
-                + (
-                    f", val AUROC {row['val_auroc']:.3f}, ranking {row['val_ranking_accuracy']:.3f}"
-                    if val_shards
-                    else ""
-                )
-            )
+            bar.write(_epoch_line(row, bool(val_shards)))
     if bar is not None:
         bar.close()
     # Batch-norm statistics of the final weights over the whole training set (the running
@@ -236,7 +197,76 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
     ebm.model = net.eval()
     if val_shards and history:
         history[-1].update({f"val_{k}": v for k, v in evaluate_groups(ebm, val_shards).items()})
-    summary = {
+    summary = _summary(cfg, pairs, val_shards, time.perf_counter() - t0, history)
+    ebm.config.update(summary)
+    return TrainResult(ebm, history, summary)
+
+
+def _split_shards(shards: list[dict]) -> tuple[list[dict], list[dict]]:
+    """``(training, validation)`` shards (:func:`~steingrasp.ebm.pairs.is_validation_group`);
+    ValueError when every group is held out."""
+    train_shards = [s for s in shards if not is_validation_group(group_name(s))]
+    val_shards = [s for s in shards if is_validation_group(group_name(s))]
+    if not train_shards:
+        raise ValueError("no training groups (all were held out)")
+    return train_shards, val_shards
+
+
+def _pair_data(pairs: dict, gripper) -> _PairData:
+    """The pairs of :func:`~steingrasp.ebm.pairs.build_pairs` as tensors, clouds centred."""
+    grip = torch.as_tensor(gripper_local_points(gripper), dtype=torch.float32)
+    clouds = torch.as_tensor(pairs["clouds"])
+    centroids = clouds.mean(dim=1)
+    centred = clouds - centroids[:, None, :]
+    arrays = {k: torch.as_tensor(pairs[k]) for k in ("group", "pos", "pos_pre", "neg", "neg_pre")}
+    return _PairData(grip, centred, centroids, arrays, pairs["group"])
+
+
+def _progress_bar(groups: np.ndarray, cfg: TrainConfig):
+    """A tqdm bar over every batch of every epoch."""
+    from tqdm import tqdm
+
+    per_epoch = len(group_batches(groups, cfg.batch, np.random.default_rng(0)))
+    return tqdm(total=cfg.epochs * per_epoch, desc="train", unit="batch")
+
+
+def _train_epoch(net: EnergyModel, opt, data: _PairData, batch: int, rng, bar) -> dict:
+    """One pass of Adam over the training batches: ``{"loss", "pair_accuracy"}`` (pair-weighted
+    means over the batches that ran)."""
+    net.train()
+    total, correct, seen = 0.0, 0, 0
+    for idx_np in group_batches(data.groups, batch, rng):
+        pair = data.energies(net, idx_np)
+        if pair is None:
+            continue
+        e_pos, e_neg = pair
+        loss = F.softplus(e_pos - e_neg).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        total += float(loss.detach()) * len(idx_np)
+        correct += int((e_pos < e_neg).sum())
+        seen += len(idx_np)
+        if bar is not None:
+            bar.update()
+            bar.set_postfix(loss=f"{total / seen:.3f}")
+    return {"loss": total / seen, "pair_accuracy": correct / seen}
+
+
+def _epoch_line(row: dict, validated: bool) -> str:
+    """The progress line of one epoch's history row."""
+    return f"epoch {row['epoch']}: loss {row['loss']:.4f}, pairs {row['pair_accuracy']:.3f}" + (
+        f", val AUROC {row['val_auroc']:.3f}, ranking {row['val_ranking_accuracy']:.3f}"
+        if validated
+        else ""
+    )
+
+
+def _summary(
+    cfg: TrainConfig, pairs: dict, val_shards: list[dict], train_time_s: float, history: list
+) -> dict:
+    """The training's settings, data and outcome (stored in the model's config)."""
+    return {
         "variant": cfg.variant,
         "epochs": cfg.epochs,
         "batch": cfg.batch,
@@ -244,14 +274,12 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
         "weight_decay": cfg.weight_decay,
         "seed": cfg.seed,
         "train_groups": len(pairs["names"]),
-        "train_pairs": n,
+        "train_pairs": len(pairs["group"]),
         "validation_groups": [group_name(s) for s in val_shards],
-        "train_time_s": time.perf_counter() - t0,
+        "train_time_s": train_time_s,
         "batchnorm_recalibrated": True,
         "final": history[-1] if history else {},
     }
-    ebm.config.update(summary)
-    return TrainResult(ebm, history, summary)
 
 
 __all__ = ["TrainConfig", "TrainResult", "auroc", "evaluate_groups", "object_subset", "train"]

@@ -161,7 +161,38 @@ def _nanmean_pairs(pairs) -> list[float]:
     ]
 
 
+def _fmt(x) -> str:
+    """A figure to three decimals, or a dash when missing or not finite."""
+    return "–" if x is None or not np.isfinite(x) else f"{x:.3f}"
+
+
+def _interval(ci) -> str:
+    """An interval ``lo–hi``, or a dash when missing."""
+    return "–" if ci is None else f"{_fmt(ci[0])}–{_fmt(ci[1])}"
+
+
 def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: Path) -> str:
+    """The report's text: the paper's table, then one section per concern."""
+    lines = _success_table(summary, n_shards, run_dir)
+    if any(s["groups"] > common["groups"] for s in summary.values()):
+        lines += _common_table(common)
+    if bars:
+        lines += _bar_table(bars)
+    lines += _timing_table(summary)
+    lines += _diversity_table(summary)
+    lines += _outcomes_table(summary)
+    lines += [
+        "",
+        "![KDE of group success rates](kde.png)",
+        "",
+        "![Grasp diversity](diversity.png)",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _success_table(summary: dict, n_shards: int, run_dir: Path) -> list[str]:
+    """The title, what the figures are, and the paper's table of group success rates."""
     lines = [
         "# Experiment report",
         "",
@@ -174,54 +205,59 @@ def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: P
         "seen | unseen | bundled |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-
-    def fmt(x):
-        return "–" if x is None or not np.isfinite(x) else f"{x:.3f}"
-
     for m, s in summary.items():
         sp = s["by_split"]
         lines.append(
-            f"| {m} | {s['groups']} | {s['seeds']} | {fmt(s['mean'])} | {fmt(s['std'])} | "
-            + " | ".join(fmt(s[f"frac_ge_{t}"]) for t in THRESHOLDS)
-            + f" | {fmt(sp.get('train'))} | {fmt(sp.get('unseen'))} | {fmt(sp.get('bundled'))} |"
+            f"| {m} | {s['groups']} | {s['seeds']} | {_fmt(s['mean'])} | {_fmt(s['std'])} | "
+            + " | ".join(_fmt(s[f"frac_ge_{t}"]) for t in THRESHOLDS)
+            + f" | {_fmt(sp.get('train'))} | {_fmt(sp.get('unseen'))} | {_fmt(sp.get('bundled'))} |"
         )
-    if any(s["groups"] > common["groups"] for s in summary.values()):
-        lines += [
-            "",
-            f"## On the {common['groups']} groups every method ran",
-            "",
-            "| method | mean | seen | unseen |",
-            "|---|---:|---:|---:|",
-        ]
-        for m, c in common["methods"].items():
-            sp = c["by_split"]
-            lines.append(
-                f"| {m} | {fmt(c['mean'])} | {fmt(sp.get('train'))} | {fmt(sp.get('unseen'))} |"
-            )
-    if bars:
-        lines += [
-            "",
-            f"## The bar: overall ≥ {BAR_OVERALL:.2f}, unseen ≥ AS-ICP + {BAR_UNSEEN_MARGIN:.2f}",
-            "",
-            "Intervals: 95 % bootstrap over groups (the unseen gain paired by group).",
-            "",
-            "| method | overall | 95 % | met | unseen | AS-ICP unseen (same groups) | "
-            "gain 95 % | met |",
-            "|---|---:|---|---|---:|---:|---|---|",
-        ]
+    return lines
 
-        def interval(ci):
-            return "–" if ci is None else f"{fmt(ci[0])}–{fmt(ci[1])}"
 
-        for m, b in bars.items():
-            yes = {True: "yes", False: "**no**", None: "–"}
-            lines.append(
-                f"| {m} | {fmt(b['overall'])} | {interval(b['overall_ci'])} | "
-                f"{yes[b['meets_overall']]} | {fmt(b.get('unseen'))} | "
-                f"{fmt(b.get('as_icp_unseen'))} | {interval(b.get('unseen_gain_ci'))} | "
-                f"{yes[b.get('meets_unseen')]} |"
-            )
-    lines += [
+def _common_table(common: dict) -> list[str]:
+    """The means over the groups every method ran."""
+    lines = [
+        "",
+        f"## On the {common['groups']} groups every method ran",
+        "",
+        "| method | mean | seen | unseen |",
+        "|---|---:|---:|---:|",
+    ]
+    for m, c in common["methods"].items():
+        sp = c["by_split"]
+        lines.append(
+            f"| {m} | {_fmt(c['mean'])} | {_fmt(sp.get('train'))} | {_fmt(sp.get('unseen'))} |"
+        )
+    return lines
+
+
+def _bar_table(bars: dict) -> list[str]:
+    """The bar of every hybrid variant, with its intervals and verdicts."""
+    lines = [
+        "",
+        f"## The bar: overall ≥ {BAR_OVERALL:.2f}, unseen ≥ AS-ICP + {BAR_UNSEEN_MARGIN:.2f}",
+        "",
+        "Intervals: 95 % bootstrap over groups (the unseen gain paired by group).",
+        "",
+        "| method | overall | 95 % | met | unseen | AS-ICP unseen (same groups) | "
+        "gain 95 % | met |",
+        "|---|---:|---|---|---:|---:|---|---|",
+    ]
+    yes = {True: "yes", False: "**no**", None: "–"}
+    for m, b in bars.items():
+        lines.append(
+            f"| {m} | {_fmt(b['overall'])} | {_interval(b['overall_ci'])} | "
+            f"{yes[b['meets_overall']]} | {_fmt(b.get('unseen'))} | "
+            f"{_fmt(b.get('as_icp_unseen'))} | {_interval(b.get('unseen_gain_ci'))} | "
+            f"{yes[b.get('meets_unseen')]} |"
+        )
+    return lines
+
+
+def _timing_table(summary: dict) -> list[str]:
+    """The median plan time of every method, and of each of its stages."""
+    lines = [
         "",
         "## Timing (median per plan, seconds)",
         "",
@@ -231,7 +267,12 @@ def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: P
     for m, s in summary.items():
         st = ", ".join(f"{k} {v:.3f}" for k, v in s["stage_s_median"].items())
         lines.append(f"| {m} | {s['plan_s_median']:.3f} | {st} |")
-    lines += [
+    return lines
+
+
+def _diversity_table(summary: dict) -> list[str]:
+    """The diversity of the attempted and of the successful grasps."""
+    lines = [
         "",
         "## Grasp diversity (translation m, rotation °)",
         "",
@@ -240,8 +281,13 @@ def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: P
     ]
     for m, s in summary.items():
         a, b = s["diversity_attempted"], s["diversity_successful"]
-        lines.append(f"| {m} | {fmt(a[0])} m, {fmt(a[1])}° | {fmt(b[0])} m, {fmt(b[1])}° |")
-    lines += [
+        lines.append(f"| {m} | {_fmt(a[0])} m, {_fmt(a[1])}° | {_fmt(b[0])} m, {_fmt(b[1])}° |")
+    return lines
+
+
+def _outcomes_table(summary: dict) -> list[str]:
+    """The count of every outcome of the executed grasps."""
+    lines = [
         "",
         "## Outcomes of the executed grasps",
         "",
@@ -250,14 +296,7 @@ def _markdown(summary: dict, bars: dict, common: dict, n_shards: int, run_dir: P
     ]
     for m, s in summary.items():
         lines.append(f"| {m} | " + " | ".join(str(s["reasons"][r]) for r in REASONS) + " |")
-    lines += [
-        "",
-        "![KDE of group success rates](kde.png)",
-        "",
-        "![Grasp diversity](diversity.png)",
-        "",
-    ]
-    return "\n".join(lines)
+    return lines
 
 
 def _figures(summary: dict, out: Path) -> None:

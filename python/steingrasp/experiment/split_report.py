@@ -194,11 +194,22 @@ def _ci(ci) -> str:
 def render_markdown(s: dict, title: str) -> str:
     """The report's tables as markdown."""
     methods = list(s["methods"])
-    sources = [k for k in ("procedural", "ycb") if any(k in r for r in s["methods"].values())]
+    lines = _header(s, title)
+    lines += _success_table(s, methods)
+    lines += _paired_table(s)
+    lines += _reasons_table(s, methods)
+    lines += _shapes_tables(s, methods)
+    lines += _hardest_table(s)
+    lines += ["", f"{len(s['never_held'])} groups were never held by any method.", ""]
+    return "\n".join(lines)
+
+
+def _header(s: dict, title: str) -> list[str]:
+    """The title, what was run and how (the commits and commands), and the rule."""
     commits = ", ".join(c[:10] for c in s["commits"]) + (
         " (with uncommitted changes)" if s["dirty"] else ""
     )
-    lines = [
+    return [
         f"# {title}",
         "",
         f"{s['groups']} groups ({s['objects']} objects) that every method finished, "
@@ -217,6 +228,13 @@ def render_markdown(s: dict, title: str) -> str:
         "The rule ([docs/splits.md](../../docs/splits.md)): every choice is made on the "
         "validation split; the test split is run once per released default and its number is "
         "reported as it falls. Nothing was tuned to this table.",
+    ]
+
+
+def _success_table(s: dict, methods: list[str]) -> list[str]:
+    """Each method's mean group success with its interval, overall and per source."""
+    sources = [k for k in ("procedural", "ycb") if any(k in r for r in s["methods"].values())]
+    lines = [
         "",
         "## Mean group success",
         "",
@@ -227,7 +245,12 @@ def render_markdown(s: dict, title: str) -> str:
         r = s["methods"][m]
         cells = " | ".join(f"{_fmt(r[k]['mean'])} | {_ci(r[k]['ci'])}" for k in sources)
         lines.append(f"| {m} | {_fmt(r['mean'])} | {_ci(r['ci'])} | {cells} |")
-    lines += [
+    return lines
+
+
+def _paired_table(s: dict) -> list[str]:
+    """The paired differences between the methods."""
+    lines = [
         "",
         "## Paired differences (per group, same groups)",
         "",
@@ -236,12 +259,23 @@ def render_markdown(s: dict, title: str) -> str:
     ]
     for k, d in s["paired"].items():
         lines.append(f"| {k} | {d['mean']:+.3f} | {_ci(d['ci'])} |")
-    lines += ["", "## Where each method fails (share of its trials)", ""]
+    return lines
+
+
+def _reasons_table(s: dict, methods: list[str]) -> list[str]:
+    """Each method's trials by outcome, as shares."""
+    lines = ["", "## Where each method fails (share of its trials)", ""]
     lines += ["| method | " + " | ".join(REASONS) + " |", "|---|" + "---:|" * len(REASONS)]
     for m in methods:
         c = s["reasons"].get(m, {})
         n = max(sum(c.values()), 1)
         lines.append(f"| {m} | " + " | ".join(f"{c.get(k, 0) / n:.0%}" for k in REASONS) + " |")
+    return lines
+
+
+def _shapes_tables(s: dict, methods: list[str]) -> list[str]:
+    """One table per shape axis: each method's mean success on the procedural objects by bin."""
+    lines = []
     for axis, table in s["shapes"].items():
         lines += [
             "",
@@ -254,7 +288,12 @@ def render_markdown(s: dict, title: str) -> str:
             lines.append(
                 f"| {label} | {row['groups']} | " + " | ".join(_fmt(row[m]) for m in methods) + " |"
             )
-    lines += [
+    return lines
+
+
+def _hardest_table(s: dict) -> list[str]:
+    """The hardest objects, with their shapes where known."""
+    lines = [
         "",
         "## The hardest objects (mean over methods and views)",
         "",
@@ -271,8 +310,7 @@ def render_markdown(s: dict, title: str) -> str:
             )
         else:
             lines.append(f"| {h['object']} | {h['mean_over_methods']:.3f} | – | – | – | – |")
-    lines += ["", f"{len(s['never_held'])} groups were never held by any method.", ""]
-    return "\n".join(lines)
+    return lines
 
 
 def plot_split(s: dict, path: Path) -> Path:
