@@ -6,6 +6,8 @@ bash scripts/setup.sh
 . .venv/bin/activate
 # Lints first: they are quick and fail fast.
 ruff check python tests studies benches scripts
+ruff format --check python tests studies benches scripts
+cargo fmt --check
 cargo clippy --all-targets --features python --quiet -- -D warnings
 cargo test --release --quiet
 python -m pytest -q
