@@ -184,3 +184,39 @@ pub fn clearances(
 ) -> (f64, f64) {
     NearbyPoints::new(cloud, &[preshape], pose).clearances(preshape, table_z, pose)
 }
+
+/// Penalty, gradient and clearances of one pose against the whole cloud and the table.
+#[derive(Clone, Copy, Debug)]
+pub struct CollisionReport {
+    /// Penalty and gradient of every cloud point and the table ([`collision_penalty`]).
+    pub result: CollisionResult,
+    /// Smallest signed distance of a cloud point to the gripper, m (`+∞` when no point is
+    /// within the grid box; [`clearances`]).
+    pub object_clearance: f64,
+    /// Height of the gripper's lowest hull vertex above the table, m (∞ without a table).
+    pub table_clearance: f64,
+}
+
+/// [`collision_penalty`] over all of `cloud` and [`clearances`] for each pose of a batch, in
+/// parallel over the poses (rayon's pool).
+pub fn collision_reports(
+    cloud: &ObjectCloud,
+    preshape: &Preshape,
+    table_z: Option<f64>,
+    poses: &[State],
+    margin: f64,
+) -> Vec<CollisionReport> {
+    use rayon::prelude::*;
+    poses
+        .par_iter()
+        .map(|s| {
+            let result = collision_penalty(cloud.points().iter(), preshape, table_z, s, margin);
+            let (object_clearance, table_clearance) = clearances(cloud, preshape, table_z, s);
+            CollisionReport {
+                result,
+                object_clearance,
+                table_clearance,
+            }
+        })
+        .collect()
+}

@@ -104,6 +104,20 @@ pub fn matching_error(
     })
 }
 
+/// [`matching_error`] of each pose of a batch, in parallel over the poses (rayon's pool).
+pub fn matching_errors(
+    cloud: &ObjectCloud,
+    source_local: &[Vec3],
+    poses: &[State],
+    params: &MatchParams,
+) -> Vec<MatchResult> {
+    use rayon::prelude::*;
+    poses
+        .par_iter()
+        .map(|s| matching_error(cloud, source_local, s, params))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

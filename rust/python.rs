@@ -4,10 +4,10 @@
 
 use crate::camera::{render, triangle_mesh, DepthCamera};
 use crate::cloud::{voxel_downsample, ObjectCloud};
-use crate::collision::{clearances, collision_penalty};
+use crate::collision::collision_reports;
 use crate::error::CoreError;
 use crate::gripper::Gripper;
-use crate::icp::{matching_error, MatchParams};
+use crate::icp::{matching_errors, MatchParams};
 use crate::planner::{Grasp, SteinIcp};
 use crate::pose::{normalize, State, Vec3};
 use crate::svgd::{annealing, direction, median_bandwidth, Kernel};

@@ -24,13 +24,9 @@ pub(super) fn matching_cost<'py>(
         length_scale: finite_arg(length_scale, "length_scale", true)?,
     };
     let res = run_detached(py, None, move || {
-        use rayon::prelude::*;
         let c = ObjectCloud::new(&pts)?;
-        let pre = &g.preshapes[preshape];
-        Ok(states
-            .par_iter()
-            .map(|s| matching_error(&c, &pre.inner_surface, s, &params))
-            .collect::<Vec<_>>())
+        let surface = &g.preshapes[preshape].inner_surface;
+        Ok(matching_errors(&c, surface, &states, &params))
     })?;
     let cost: Vec<f64> = res.iter().map(|r| r.cost).collect();
     let grads: Vec<State> = res.iter().map(|r| r.grad).collect();
@@ -68,22 +64,14 @@ pub(super) fn collision<'py>(
         finite_arg(z, "table_z", false)?;
     }
     let res = run_detached(py, None, move || {
-        use rayon::prelude::*;
         let c = ObjectCloud::new(&pts)?;
         let pre = &g.preshapes[preshape];
-        Ok(states
-            .par_iter()
-            .map(|s| {
-                let r = collision_penalty(c.points().iter(), pre, table_z, s, margin);
-                let (obj, table) = clearances(&c, pre, table_z, s);
-                (r.penalty, r.grad, obj, table)
-            })
-            .collect::<Vec<_>>())
+        Ok(collision_reports(&c, pre, table_z, &states, margin))
     })?;
-    let pen: Vec<f64> = res.iter().map(|r| r.0).collect();
-    let grads: Vec<State> = res.iter().map(|r| r.1).collect();
-    let obj: Vec<f64> = res.iter().map(|r| r.2).collect();
-    let table: Vec<f64> = res.iter().map(|r| r.3).collect();
+    let pen: Vec<f64> = res.iter().map(|r| r.result.penalty).collect();
+    let grads: Vec<State> = res.iter().map(|r| r.result.grad).collect();
+    let obj: Vec<f64> = res.iter().map(|r| r.object_clearance).collect();
+    let table: Vec<f64> = res.iter().map(|r| r.table_clearance).collect();
     Ok((
         Array1::from(pen).into_pyarray(py),
         states_to_array(&grads).into_pyarray(py),

@@ -108,8 +108,9 @@ impl PyGripper {
     ) -> PyResult<ValuesAndGradients<'py>> {
         let pts = points_arg(&points_local, "points_local")?;
         let pre = self.inner.preshape(preshape_arg(&self.inner, preshape)?)?;
-        let (d, g): (Vec<f64>, Vec<Vec3>) =
-            pts.iter().map(|p| pre.sdf.query(&Vec3::from(*p))).unzip();
+        let (d, g): (Vec<f64>, Vec<Vec3>) = run_detached(py, None, move || {
+            Ok(pts.iter().map(|p| pre.sdf.query(&Vec3::from(*p))).unzip())
+        })?;
         Ok((
             Array1::from(d).into_pyarray(py),
             vecs_to_array(&g).into_pyarray(py),
@@ -125,10 +126,12 @@ impl PyGripper {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let pts = points_arg(&points_local, "points_local")?;
         let pre = self.inner.preshape(preshape_arg(&self.inner, preshape)?)?;
-        let d: Vec<f64> = pts
-            .iter()
-            .map(|p| crate::sdf::signed_distance_to_parts(&pre.parts, &Vec3::from(*p)))
-            .collect();
+        let d: Vec<f64> = run_detached(py, None, move || {
+            Ok(pts
+                .iter()
+                .map(|p| crate::sdf::signed_distance_to_parts(&pre.parts, &Vec3::from(*p)))
+                .collect())
+        })?;
         Ok(Array1::from(d).into_pyarray(py))
     }
 

@@ -257,3 +257,44 @@ fn the_core_hybrid_loop_rejects_bad_terms() {
     }
     assert_eq!(run.iteration(), 0);
 }
+
+#[test]
+fn batch_scores_are_the_per_pose_scores() {
+    use steingrasp::collision::{clearances, collision_penalty, collision_reports};
+    use steingrasp::icp::matching_errors;
+    let gripper = bundled_gripper();
+    let pre = &gripper.preshapes[3];
+    let pts: Vec<[f64; 3]> = box_corner(300, 4).iter().map(|p| (*p).into()).collect();
+    let cloud = ObjectCloud::new(&pts).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let poses: Vec<_> = (0..17)
+        .map(|_| {
+            let t = Vec3::new(rng.random::<f64>(), rng.random(), rng.random()) * 0.08;
+            let q = normalize(&[rng.random(), rng.random(), rng.random(), rng.random()]);
+            state(&t, &q)
+        })
+        .collect();
+    let params = MatchParams {
+        cutoff: 0.02,
+        length_scale: 0.01,
+    };
+    let batch = matching_errors(&cloud, &pre.inner_surface, &poses, &params);
+    let reports = collision_reports(&cloud, pre, Some(-0.01), &poses, 0.004);
+    assert_eq!((batch.len(), reports.len()), (poses.len(), poses.len()));
+    for (i, s) in poses.iter().enumerate() {
+        let one = matching_error(&cloud, &pre.inner_surface, s, &params);
+        assert_eq!((batch[i].cost, batch[i].grad), (one.cost, one.grad));
+        let c = collision_penalty(cloud.points().iter(), pre, Some(-0.01), s, 0.004);
+        let (obj, table) = clearances(&cloud, pre, Some(-0.01), s);
+        assert_eq!(
+            (reports[i].result.penalty, reports[i].result.grad),
+            (c.penalty, c.grad)
+        );
+        assert_eq!(
+            (reports[i].object_clearance, reports[i].table_clearance),
+            (obj, table)
+        );
+    }
+    // Some poses touch the box, so the comparison is not of zeros only.
+    assert!(reports.iter().any(|r| r.result.penalty > 0.0));
+}
