@@ -146,3 +146,13 @@ def test_the_rust_function_reader_measures_a_function():
     with tempfile.NamedTemporaryFile("w", suffix=".rs", delete=False) as f:
         f.write(src)
     assert dict(_rust_functions(Path(f.name))) == {"short": 1, "long": 4}
+
+
+def test_every_referenced_doc_exists():
+    """Each ``docs/NAME.md`` that the code or the documentation names is in the repository."""
+    pattern = re.compile(r"docs/([\w.-]+\.md)")
+    texts = _sources(".py") + _sources(".rs") + [ROOT / "README.md", *(ROOT / "docs").glob("*.md")]
+    named = {m for p in texts for m in pattern.findall(p.read_text())}
+    assert "design.md" in named
+    missing = sorted(n for n in named if not (ROOT / "docs" / n).is_file())
+    assert not missing, f"named but missing: {missing}"
