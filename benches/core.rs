@@ -11,6 +11,7 @@ use std::path::Path;
 use std::sync::Arc;
 use steingrasp::cloud::ObjectCloud;
 use steingrasp::collision::collision_penalty;
+use steingrasp::ebm::Ebm;
 use steingrasp::gripper::Gripper;
 use steingrasp::icp::{matching_cost, MatchParams};
 use steingrasp::planner::{PlanParams, SteinIcp};
@@ -152,11 +153,44 @@ fn bench_plan(c: &mut Criterion) {
     group.finish();
 }
 
+/// One of the default's two models (frozen_hard): its object feature (256 points, once per plan) and its energy with
+/// and without the pose gradient over J poses at the widest preshape (the hybrid's per-iteration
+/// call at J = 32; the default's ranking of AS-ICP's 224 grasps at J = 224, no gradient).
+fn bench_ebm(c: &mut Criterion) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let ebm = Ebm::from_file(&root.join("assets/models/frozen_hard.safetensors")).expect("model");
+    let subset: Vec<Vec3> = partial_cylinder(9)[..256]
+        .iter()
+        .map(|p| Vec3::new(p[0], p[1], p[2]))
+        .collect();
+    let centroid = Vec3::new(0.0, 0.0, 0.06);
+    let mut group = c.benchmark_group("ebm");
+    group.bench_function("object_features_256", |b| {
+        b.iter(|| ebm.object_features(black_box(&subset), centroid).unwrap())
+    });
+    let obj = ebm.object_features(&subset, centroid).unwrap();
+    let widest = ebm.widths().len() - 1;
+    for &(j, grad) in &[(32usize, true), (32, false), (224, false)] {
+        let poses = random_poses(j, 10);
+        let pre = vec![widest; j];
+        let name = if grad {
+            "energy_and_gradient"
+        } else {
+            "energy"
+        };
+        group.bench_with_input(BenchmarkId::new(name, j), &poses, |b, poses| {
+            b.iter(|| ebm.energy(&obj, black_box(poses), &pre, grad).unwrap())
+        });
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
     bench_matching,
     bench_sdf,
     bench_svgd_step,
-    bench_plan
+    bench_plan,
+    bench_ebm
 );
 criterion_main!(benches);
