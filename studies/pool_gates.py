@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from pool_ranking import bootstrap, norm01, paired, top1
+from pool_ranking import against_reference, norm01, top1
 
 PAIR = ("frozen_hard", "ycb_round2")
 
@@ -98,17 +98,9 @@ def main(argv=None) -> int:
         f"Made by `python studies/pool_gates.py {' '.join(argv or sys.argv[1:])}`; "
         f"{len(ref)} groups of `data/frozen_validation`, 224 labelled AS-ICP candidates each.",
         "",
-        "| order | top-1 | 95 % CI (objects) | − default (paired) |",
-        "|---|---:|---|---|",
     ]
-    table = {}
-    for name, res in results.items():
-        m, lo, hi = bootstrap(res)
-        d = paired(res, ref)
-        table[name] = {"top1": [m, lo, hi], "minus_default": list(d)}
-        lines.append(
-            f"| {name} | {m:.3f} | {lo:.3f}–{hi:.3f} | {d[0]:+.3f} ({d[1]:+.3f}..{d[2]:+.3f}) |"
-        )
+    rows, table = against_reference(results, ref)
+    lines += rows
     lines += [
         "",
         "## Decision: none adopted",

@@ -204,6 +204,24 @@ def paired(a: dict, b: dict, draws: int = 2000, seed: int = 0) -> tuple:
     return float(sums[:, 0].sum() / sums[:, 1].sum()), *np.percentile(means, [2.5, 97.5]).tolist()
 
 
+def against_reference(results: dict, ref: dict) -> tuple[list[str], dict]:
+    """Markdown rows (header included) and a JSON-ready table of each order's top-1 with its
+    interval and its paired difference from the reference order ``ref``."""
+    lines = [
+        "| order | top-1 | 95 % CI (objects) | − default (paired) |",
+        "|---|---:|---|---|",
+    ]
+    table = {}
+    for name, res in results.items():
+        m, lo, hi = bootstrap(res)
+        d = paired(res, ref)
+        table[name] = {"top1": [m, lo, hi], "minus_default": list(d)}
+        lines.append(
+            f"| {name} | {m:.3f} | {lo:.3f}–{hi:.3f} | {d[0]:+.3f} ({d[1]:+.3f}..{d[2]:+.3f}) |"
+        )
+    return lines, table
+
+
 def model_rows(f: dict, models: list[str], groups) -> list[str]:
     """The models table: held-out AUROC from training, AUROC on the pool, within-group AUROC
     (all candidates, and the strict check's collision-free ones)."""

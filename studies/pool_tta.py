@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from pool_ranking import bootstrap, norm01, paired, top1
+from pool_ranking import against_reference, norm01, top1
 from steingrasp.data.shards import load_shard
 from steingrasp.ebm.files import OBJECT_POINTS, object_subset
 from steingrasp.grasps import tq_from_pose
@@ -125,17 +125,9 @@ def main(argv=None) -> int:
         f"Made by `python studies/pool_tta.py {' '.join(argv or sys.argv[1:])}`; "
         f"{len(ref)} groups, {args.draws} draws per candidate.",
         "",
-        "| order | top-1 | 95 % CI (objects) | − default (paired) |",
-        "|---|---:|---|---|",
     ]
-    table = {}
-    for name, res in results.items():
-        m, lo, hi = bootstrap(res)
-        d = paired(res, ref)
-        table[name] = {"top1": [m, lo, hi], "minus_default": list(d)}
-        lines.append(
-            f"| {name} | {m:.3f} | {lo:.3f}–{hi:.3f} | {d[0]:+.3f} ({d[1]:+.3f}..{d[2]:+.3f}) |"
-        )
+    rows, table = against_reference(results, ref)
+    lines += rows
     (args.out / "README.md").write_text("\n".join(lines) + "\n")
     (args.out / "top1.json").write_text(json.dumps(table, indent=1))
     print("\n".join(lines))
