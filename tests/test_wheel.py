@@ -24,11 +24,12 @@ ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.slow
 
 
-def run(cmd, cwd=None, env=None, timeout=1800) -> subprocess.CompletedProcess:
+def run(cmd, cwd=None, env=None, timeout=1800, ok=(0,)) -> subprocess.CompletedProcess:
+    """Runs ``cmd``; its exit status must be one of ``ok``."""
     out = subprocess.run(
         [str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
     )
-    assert out.returncode == 0, f"{cmd}: {out.stdout[-2000:]}\n{out.stderr[-4000:]}"
+    assert out.returncode in ok, f"{cmd}: {out.stdout[-2000:]}\n{out.stderr[-4000:]}"
     return out
 
 
@@ -68,9 +69,13 @@ def test_the_wheel_plans_on_its_own(wheel, tmp_path):
     assert grasps["method"] == "as-icp+ebm" and len(grasps["grasps"]) >= 1
     assert (work / "g.png").read_bytes()[:4] == b"\x89PNG"
     # The paper's hybrid and its cost variant need no torch either: their loop runs in the core.
+    # On this view (no viewpoint) neither ends with a collision-free particle: exit status 3,
+    # the grasps written all the same.
     for method in ("hybrid", "hybrid+cost"):
-        run([exe, "plan", cloud, "-o", "h.json", "-q", "--method", method], cwd=work, env=env)
-        assert json.loads((work / "h.json").read_text())["method"] == method
+        args = [exe, "plan", cloud, "-o", "h.json", "-q", "--method", method]
+        run(args, cwd=work, env=env, ok=(0, 3))
+        planned = json.loads((work / "h.json").read_text())
+        assert planned["method"] == method and len(planned["grasps"]) >= 1
     # The package's own assets, not the checkout's.
     where = run(
         [py, "-c", "from steingrasp.assets import asset_dir; print(asset_dir())"], cwd=work, env=env
