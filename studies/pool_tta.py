@@ -29,25 +29,11 @@ import numpy as np
 from pool_ranking import against_reference, norm01, top1
 from steingrasp.data.shards import load_shard
 from steingrasp.ebm.files import OBJECT_POINTS, object_subset
+from steingrasp.ebm.pairs import quat_mul
 from steingrasp.grasps import tq_from_pose
 from steingrasp.methods.models import get_core_model
 
 MODELS = ("frozen_hard", "ycb_round2", "frozen_group")
-
-
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products of quaternions ``(m, 4)`` (w, x, y, z)."""
-    w1, x1, y1, z1 = a.T
-    w2, x2, y2, z2 = b.T
-    return np.stack(
-        [
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ],
-        axis=1,
-    )
 
 
 def averaged_energies(pool: Path, draws: int, seed: int = 123) -> dict[str, np.ndarray]:

@@ -51,8 +51,8 @@ def _random_rotations(rng, n: int) -> np.ndarray:
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products of quaternion rows (w, x, y, z)."""
+def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products of quaternion rows ``(m, 4)`` (w, x, y, z)."""
     w1, x1, y1, z1 = a.T
     w2, x2, y2, z2 = b.T
     return np.stack(
@@ -81,7 +81,7 @@ def perturb(tq: np.ndarray, rng) -> np.ndarray:
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
     half = np.deg2rad(rng.uniform(*ANGLE_RANGE, size=(n, 1))) / 2
     dq = np.concatenate([np.cos(half), np.sin(half) * axis], axis=1)
-    q = _quat_mul(dq, tq[:, 3:])
+    q = quat_mul(dq, tq[:, 3:])
     tcp_local = np.tile(default_tcp(), (n, 1))
     tcp = tq[:, :3] + _rotate(tq[:, 3:], tcp_local) + d
     return np.concatenate([tcp - _rotate(q, tcp_local), q], axis=1)
