@@ -19,6 +19,13 @@ pub(super) struct PyGripper {
     pub(super) path: PathBuf,
 }
 
+impl PyGripper {
+    /// The preshape of a Python index, or the binding's error for a bad one.
+    fn preshape_at(&self, preshape: i64) -> PyResult<&crate::gripper::Preshape> {
+        Ok(self.inner.preshape(preshape_arg(&self.inner, preshape)?)?)
+    }
+}
+
 #[pymethods]
 impl PyGripper {
     #[new]
@@ -75,13 +82,7 @@ impl PyGripper {
         py: Python<'py>,
         preshape: i64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        Ok(vecs_to_array(
-            &self
-                .inner
-                .preshape(preshape_arg(&self.inner, preshape)?)?
-                .inner_surface,
-        )
-        .into_pyarray(py))
+        Ok(vecs_to_array(&self.preshape_at(preshape)?.inner_surface).into_pyarray(py))
     }
 
     /// Vertices of the solid parts' convex hulls at preshape `preshape`, `(n, 3)`, hand frame.
@@ -90,13 +91,7 @@ impl PyGripper {
         py: Python<'py>,
         preshape: i64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        Ok(vecs_to_array(
-            &self
-                .inner
-                .preshape(preshape_arg(&self.inner, preshape)?)?
-                .hull_vertices,
-        )
-        .into_pyarray(py))
+        Ok(vecs_to_array(&self.preshape_at(preshape)?.hull_vertices).into_pyarray(py))
     }
 
     /// Signed distance (negative inside) and its gradient at hand-frame points, from the grid.
@@ -107,7 +102,7 @@ impl PyGripper {
         preshape: i64,
     ) -> PyResult<ValuesAndGradients<'py>> {
         let pts = points_arg(&points_local, "points_local")?;
-        let pre = self.inner.preshape(preshape_arg(&self.inner, preshape)?)?;
+        let pre = self.preshape_at(preshape)?;
         let (d, g): (Vec<f64>, Vec<Vec3>) = run_detached(py, None, move || {
             Ok(pts.iter().map(|p| pre.sdf.query(&Vec3::from(*p))).unzip())
         })?;
@@ -125,7 +120,7 @@ impl PyGripper {
         preshape: i64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let pts = points_arg(&points_local, "points_local")?;
-        let pre = self.inner.preshape(preshape_arg(&self.inner, preshape)?)?;
+        let pre = self.preshape_at(preshape)?;
         let d: Vec<f64> = run_detached(py, None, move || {
             Ok(pts
                 .iter()
