@@ -478,6 +478,21 @@ def test_icp_step_rejects_bad_extra_scores(gripper):
     assert run.iteration == 1 and run.states.shape == (4, 7)
 
 
+def test_refinement_runs_after_svgd(gripper):
+    """``refine_iterations`` (the paper's SGD after SVGD): off by default, run by ``run()`` after
+    the SVGD iterations, rejected when negative."""
+    assert _core.default_params()["refine_iterations"] == 0
+    params = {"particles": 2, "iterations": 3, "seed": 1}
+    plain = _core.SteinIcp(GOOD, gripper, [0, 1], params=params)
+    refined = _core.SteinIcp(GOOD, gripper, [0, 1], params={**params, "refine_iterations": 4})
+    plain.run()
+    refined.run()
+    assert (plain.iteration, refined.iteration) == (3, 7)
+    assert not np.array_equal(plain.states, refined.states)
+    with pytest.raises(ValueError, match="refine_iterations"):
+        _core.SteinIcp(GOOD, gripper, [0], params={"refine_iterations": -1})
+
+
 def test_missing_gripper_file(tmp_path):
     # The I/O error's kind picks the exception, not its message's wording.
     with pytest.raises(FileNotFoundError, match="nonexistent"):

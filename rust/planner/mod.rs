@@ -161,9 +161,14 @@ impl SteinIcp {
         self.iteration
     }
 
-    /// Iterations planned in all (`PlanParams::iterations`).
+    /// SVGD iterations planned (`PlanParams::iterations`; the hybrid loop's length).
     pub fn planned_iterations(&self) -> usize {
         self.params.iterations
+    }
+
+    /// AS-ICP's iterations in all: SVGD, then the refinement (`refine_iterations`).
+    pub fn total_iterations(&self) -> usize {
+        self.params.iterations + self.params.refine_iterations
     }
 }
 

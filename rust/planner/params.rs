@@ -10,6 +10,11 @@ pub struct PlanParams {
     pub particles: usize,
     /// SVGD iterations K.
     pub iterations: usize,
+    /// Iterations of plain gradient descent after SVGD (the paper's "SVGD followed by SGD"):
+    /// each particle moves by Adam on its own ∇log p, with no kernel and no repulsion, from a
+    /// fresh optimiser state. 0 (the default) ends with SVGD. Only AS-ICP's step refines; the
+    /// hybrid loop ends at `iterations`.
+    pub refine_iterations: usize,
     /// Mini-batch of inner-surface points per iteration.
     pub batch: usize,
     /// Mini-batch of object points for the collision penalty per iteration.
@@ -68,6 +73,7 @@ impl Default for PlanParams {
         Self {
             particles: 32,
             iterations: 100,
+            refine_iterations: 0,
             batch: 100,
             collision_batch: 128,
             matching: MatchParams::default(),
@@ -150,9 +156,10 @@ impl PlanParams {
                 "length_scale must be at least 1e-6 m and cutoff at most 0.1 m",
             ));
         }
-        if self.particles > 100_000 || self.iterations > 100_000 {
+        if self.particles > 100_000 || self.iterations > 100_000 || self.refine_iterations > 100_000
+        {
             return Err(CoreError::invalid(
-                "particles and iterations must each be at most 100000",
+                "particles, iterations and refine_iterations must each be at most 100000",
             ));
         }
         Ok(())

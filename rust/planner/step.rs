@@ -155,10 +155,14 @@ impl SteinIcp {
         self.iteration += 1;
     }
 
-    /// One SVGD iteration; `extra_score` (one per particle) is added to `∇log p`.
+    /// One SVGD iteration; `extra_score` (one per particle) is added to `∇log p`. Past
+    /// `iterations`, one refinement iteration instead (see [`Self::refine_step`]).
     pub fn step(&mut self, extra_score: Option<&[State]>) -> Result<()> {
         if let Some(e) = extra_score {
             self.check_rows(e, "extra_score")?;
+        }
+        if self.iteration >= self.params.iterations {
+            return self.refine_step(extra_score);
         }
         let parts = self.potential_gradients();
         let scores: Vec<State> = parts
@@ -176,9 +180,33 @@ impl SteinIcp {
         Ok(())
     }
 
-    /// Runs the remaining iterations.
+    /// The paper's SGD after SVGD: every particle moves by Adam on its own `∇log p` (plus
+    /// `extra_score`), no kernel; the optimiser state starts afresh at the first refinement.
+    fn refine_step(&mut self, extra_score: Option<&[State]>) -> Result<()> {
+        if self.iteration == self.params.iterations {
+            self.adams.iter_mut().for_each(|a| *a = Default::default());
+        }
+        let parts = self.potential_gradients();
+        let lr = self.params.learning_rate;
+        self.states
+            .par_iter_mut()
+            .zip(self.adams.par_iter_mut())
+            .zip(parts.par_iter())
+            .enumerate()
+            .for_each(|(i, ((theta, adam), (matching, rest)))| {
+                let mut score = [0.0; 7];
+                for a in 0..7 {
+                    score[a] = -(matching[a] + rest[a]) + extra_score.map_or(0.0, |e| e[i][a]);
+                }
+                apply(theta, &adam.step(&score, lr));
+            });
+        self.iteration += 1;
+        Ok(())
+    }
+
+    /// Runs the remaining iterations, refinement included.
     pub fn run(&mut self) -> Result<()> {
-        while self.iteration < self.params.iterations {
+        while self.iteration < self.total_iterations() {
             self.step(None)?;
         }
         Ok(())

@@ -13,6 +13,7 @@ pub(super) fn default_params(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("particles", p.particles)?;
     d.set_item("iterations", p.iterations)?;
+    d.set_item("refine_iterations", p.refine_iterations)?;
     d.set_item("batch", p.batch)?;
     d.set_item("collision_batch", p.collision_batch)?;
     d.set_item("cutoff", p.matching.cutoff)?;
@@ -57,6 +58,7 @@ pub(super) fn plan_params(params: Option<&Bound<'_, PyDict>>) -> PyResult<PlanPa
         match key.as_str() {
             "particles" => p.particles = as_u()?,
             "iterations" => p.iterations = as_u()?,
+            "refine_iterations" => p.refine_iterations = as_u()?,
             "batch" => p.batch = as_u()?,
             "collision_batch" => p.collision_batch = as_u()?,
             "cutoff" => p.matching.cutoff = as_f()?,

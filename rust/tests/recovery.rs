@@ -298,3 +298,67 @@ fn batch_scores_are_the_per_pose_scores() {
     // Some poses touch the box, so the comparison is not of zeros only.
     assert!(reports.iter().any(|r| r.result.penalty > 0.0));
 }
+
+/// A half cylinder (radius 3.5 cm, 10 cm tall) standing on the table, seen from −x.
+fn half_cylinder(n: usize, seed: u64) -> Arc<ObjectCloud> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let pts: Vec<[f64; 3]> = (0..n)
+        .map(|_| {
+            let a: f64 = rng.random_range(-1.5..1.5);
+            [
+                -0.035 * a.cos(),
+                0.035 * a.sin(),
+                rng.random_range(0.0..0.1),
+            ]
+        })
+        .collect();
+    Arc::new(ObjectCloud::new(&pts).unwrap().with_band_grid(0.02))
+}
+
+#[test]
+fn sgd_refinement_follows_svgd_and_lowers_the_matching_error() {
+    let cloud = half_cylinder(800, 4);
+    let gripper = bundled_gripper();
+    let params = |refine| PlanParams {
+        particles: 8,
+        iterations: 30,
+        refine_iterations: refine,
+        seed: 3,
+        ..PlanParams::default()
+    };
+    let new = |refine| {
+        SteinIcp::new(
+            cloud.clone(),
+            gripper.clone(),
+            vec![6],
+            Some(0.0),
+            None,
+            params(refine),
+        )
+        .unwrap()
+    };
+    let (mut svgd, mut refined) = (new(0), new(60));
+    svgd.run().unwrap();
+    while refined.iteration() < 30 {
+        refined.step(None).unwrap();
+    }
+    // The SVGD part is untouched by the refinement that follows it.
+    assert_eq!(svgd.states(), refined.states());
+    refined.run().unwrap();
+    assert_eq!(refined.iteration(), 90);
+    assert_eq!(refined.total_iterations(), 90);
+    let surface = &gripper.preshapes[6].inner_surface;
+    let mean_error = |run: &SteinIcp| {
+        let e: f64 = run
+            .states()
+            .iter()
+            .map(|s| matching_error(&cloud, surface, s, &MatchParams::default()).cost)
+            .sum();
+        e / run.states().len() as f64
+    };
+    let (before, after) = (mean_error(&svgd), mean_error(&refined));
+    assert!(
+        after < before,
+        "refinement raised the mean matching error from {before} to {after}"
+    );
+}

@@ -15,7 +15,11 @@ def plan_as_icp(req: PlanRequest) -> tuple[dict, dict]:
     """``as-icp``: Annealed Stein ICP over all preshapes; the core's result arrays and timings."""
     t0 = time.perf_counter()
     run = req.stein_icp()
-    iterations = int(req.params.get("iterations", _core.default_params()["iterations"]))
+    defaults = _core.default_params()
+    # SVGD, then the optional refinement (the core's step switches to it past ``iterations``).
+    iterations = sum(
+        int(req.params.get(k, defaults[k])) for k in ("iterations", "refine_iterations")
+    )
     bar = None
     if req.progress:
         from tqdm import tqdm
