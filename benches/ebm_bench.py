@@ -5,8 +5,10 @@ Usage: ``python benches/ebm_bench.py [--model NAME_OR_PATH] [--runs N] [--thread
 medians of ``--runs`` repetitions, torch and the core timed alternately (the machine is shared,
 so single runs are noisy): the time to load the model (docs/design.md target: at most 0.2 s), the
 object features of a bundled cloud (once per plan) and one batched energy + gradient over J
-particles (every SVGD iteration of the hybrid planner), with the ratio torch / core. Both use
-``--threads`` threads (default 1, as in the experiment's workers).
+particles (every SVGD iteration of the hybrid planner), with the ratio torch / core and the
+multiply-add rate each reaches (the model's layer sizes times J; a bound on what any faster
+implementation of the same model can gain). Both use ``--threads`` threads (default 1, as in the
+experiment's workers).
 """
 
 from __future__ import annotations
@@ -31,6 +33,16 @@ def median_time(fn, runs: int) -> float:
         fn()
         out.append(time.perf_counter() - t0)
     return statistics.median(out)
+
+
+def pose_macs(ebm) -> int:
+    """Multiply-adds of one pose's energy (object features given): the gripper encoder's
+    kernel-1 convolutions on each gripper point, its head and the energy MLP. The gradient with
+    respect to the pose costs about as many again (input gradients only, no weight gradients)."""
+    enc, points = ebm.model.gripper_encoder, ebm.gripper_points.shape[1]
+    per_point = sum(m.in_channels * m.out_channels for m in enc.conv if hasattr(m, "in_channels"))
+    linears = [m for m in (*enc.head, *ebm.model.mlp) if isinstance(m, torch.nn.Linear)]
+    return points * per_point + sum(m.in_features * m.out_features for m in linears)
 
 
 def main() -> None:
@@ -59,7 +71,12 @@ def main() -> None:
     )
     feats, cfeats = ebm.object_features(cloud), core.object_features(cloud)
     rng = np.random.default_rng(0)
-    print("| J | torch energy + gradient | core | torch / core |\n|---:|---:|---:|---:|")
+    macs = 2 * pose_macs(ebm)  # energy and gradient
+    print(f"{macs / 1e6:.2f} M multiply-adds per pose for energy and gradient")
+    print(
+        "| J | torch energy + gradient | core | torch / core | torch GMAC/s | core GMAC/s |\n"
+        "|---:|---:|---:|---:|---:|---:|"
+    )
     for j in (32, 64, 224):
         q = rng.normal(size=(j, 4))
         q /= np.linalg.norm(q, axis=1, keepdims=True)
@@ -78,7 +95,11 @@ def main() -> None:
                 )
             )
         t, c = statistics.median(times["torch"]), statistics.median(times["core"])
-        print(f"| {j} | {t * 1e3:.2f} ms | {c * 1e3:.2f} ms | {t / c:.2f} |")
+        rate = j * macs / 1e9
+        print(
+            f"| {j} | {t * 1e3:.2f} ms | {c * 1e3:.2f} ms | {t / c:.2f} | "
+            f"{rate / t:.1f} | {rate / c:.1f} |"
+        )
 
 
 if __name__ == "__main__":
