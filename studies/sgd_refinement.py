@@ -11,7 +11,7 @@ after every group, so a run resumes.
 
 Usage (from ``studies/``)::
 
-    python sgd_refinement.py --pool ../data/frozen_validation --refine 30,100 \\
+    python sgd_refinement.py --pool ../data/frozen_validation --refine 30 \\
         --features ../reports/validation_v2/features.npz --out ../reports/validation_v2/refine
 """
 
@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,7 @@ from steingrasp import plan, sim
 from steingrasp.data.generate import Group
 from steingrasp.data.shards import load_shard
 from steingrasp.io import atomic_write
+from steingrasp.sim import REASONS
 from steingrasp.splits import object_mesh
 
 
@@ -68,6 +70,22 @@ def run_refined(pool: Path, refine: int, out: Path) -> dict[str, dict]:
     return records
 
 
+def reasons(names) -> str:
+    """``"missed 32, dropped_on_shake 31, ..."``: the failures among ``names``, most first."""
+    counts = Counter(n for n in names if n != "success")
+    return ", ".join(f"{k} {v}" for k, v in counts.most_common())
+
+
+def pool_reasons(f: dict, members) -> list[str]:
+    """The outcome of the default's top grasp in every labelled pool (reason names)."""
+    out, groups = [], f["group"]
+    for g in np.unique(groups):
+        rows = {k: v[groups == g] for k, v in f.items()}
+        code = rows["reason"][np.lexsort(ensemble_keys(members)(rows))[0]]
+        out.append(REASONS[int(code)])
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pool", type=Path, required=True, help="folder of labelled pool shards")
@@ -89,20 +107,36 @@ def main(argv=None) -> int:
         "refinement (the labelled pool's top grasp, the same plan), paired over objects.",
         "",
         "| refinement iterations | groups | top-1 | 95 % CI (objects) | − default (paired) | "
-        "plan time, median |",
-        "|---:|---:|---:|---|---|---:|",
-        f"| 0 (the default) | {len(base)} | {m:.3f} | {lo:.3f}–{hi:.3f} | – | – |",
+        "failures by reason |",
+        "|---:|---:|---:|---|---|---|",
+        f"| 0 (the default) | {len(base)} | {m:.3f} | {lo:.3f}–{hi:.3f} | – | "
+        f"{reasons(pool_reasons(f, members))} |",
     ]
+    gains = []
     for refine in [int(r) for r in args.refine.split(",") if r]:
         rec = run_refined(args.pool, refine, args.out / f"refine_{refine}.json")
         res = {g: r["success"] for g, r in rec.items()}
         m, lo, hi = bootstrap(res)
         d = paired(res, base)
-        t = float(np.median([r["plan_s"] for r in rec.values()]))
+        gains.append(d[1] > 0)
         lines.append(
             f"| {refine} | {len(res)} | {m:.3f} | {lo:.3f}–{hi:.3f} | "
-            f"{d[0]:+.3f} ({d[1]:+.3f}..{d[2]:+.3f}) | {t:.2f} s |"
+            f"{d[0]:+.3f} ({d[1]:+.3f}..{d[2]:+.3f}) | "
+            f"{reasons([r['reason'] for r in rec.values()])} |"
         )
+    lines += [
+        "",
+        "## Decision: "
+        + ("a refinement gains; adopt it on these numbers" if any(gains) else "not adopted"),
+        "",
+        "Without the kernel, each particle descends into its own minimum of the matching cost, "
+        "so the pads settle tighter on the observed surface; the table shows more top grasps "
+        "that penetrate the object at the grasp pose and fewer that hold. (That the pool also "
+        "loses diversity is a guess, not measured here.) `refine_iterations` stays in the core "
+        "(default 0) for users who want the paper's "
+        "AS-ICP; the default does not use it. Plan times are not reported: the study ran beside "
+        "a two-worker experiment on a two-core machine.",
+    ]
     (args.out / "README.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
