@@ -202,6 +202,22 @@ def test_split_report_pairs_groups_and_bootstraps_over_objects():
     assert two["methods"]["as-icp"]["mean"] == pytest.approx(1.0)
 
 
+def test_split_report_carries_the_runs_notes(tmp_path):
+    from steingrasp.experiment.split_report import build_split_report
+
+    (tmp_path / "shards").mkdir()
+    for k in range(3):
+        for method in ("naive", "as-icp"):
+            shard = _shard(method, f"pb_00{k}", f"pb_00{k}__v0", [k % 2])
+            (tmp_path / "shards" / f"{method}__pb_00{k}__v0.json").write_text(json.dumps(shard))
+    build_split_report(tmp_path)
+    assert "Notes on this run" not in (tmp_path / "README.md").read_text()
+    (tmp_path / "NOTES.md").write_text("as-icp was re-run in full at commit abc.\n")
+    build_split_report(tmp_path)
+    text = (tmp_path / "README.md").read_text()
+    assert "## Notes on this run\n\nas-icp was re-run in full at commit abc." in text
+
+
 @pytest.mark.slow
 def test_committed_frozen_split_is_what_make_frozen_split_gives():
     # Prepares all 1000 objects (about 2.5 min): the split file is reproducible from its rule.

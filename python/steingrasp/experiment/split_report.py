@@ -340,6 +340,15 @@ def plot_split(s: dict, path: Path) -> Path:
     return path
 
 
+def _run_notes(run_dir: Path) -> str:
+    """The run folder's ``NOTES.md`` (what the shards cannot say: a method re-run, a record
+    replaced, and why) as a section of the report; empty without one."""
+    path = run_dir / "NOTES.md"
+    if not path.is_file():
+        return ""
+    return "## Notes on this run\n\n" + path.read_text().strip() + "\n\n"
+
+
 def _failure_gallery(folder: Path) -> str:
     """A section with the contact sheets of ``scripts/render_failures.py`` in
     ``folder/failures`` (empty when there are none)."""
@@ -397,7 +406,8 @@ def build_split_report(
     out = Path(out_dir or run_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "split_report.json").write_text(json.dumps(s, indent=1) + "\n")
-    (out / "README.md").write_text(render_markdown(s, title) + _failure_gallery(out))
+    text = render_markdown(s, title) + _run_notes(Path(run_dir)) + _failure_gallery(out)
+    (out / "README.md").write_text(text)
     if s["groups"]:
         plot_split(s, out / "success.png")
     return s
