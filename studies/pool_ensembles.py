@@ -17,12 +17,11 @@ members' energies)::
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
-from pool_ranking import against_reference, model_rows, norm01, top1
+from pool_ranking import against_reference, model_rows, norm01, top1, write_report
 
 HARD_SEEDS = ("frozen_hard", "frozen_hard_s1", "frozen_hard_s2")
 
@@ -115,9 +114,7 @@ def main(argv=None) -> int:
     lines += ["", "## Orders", ""]
     rows, table = against_reference(results, ref)
     lines += rows + [""] + decision(table)
-    (args.out / "README.md").write_text("\n".join(lines) + "\n")
-    (args.out / "top1.json").write_text(json.dumps(table, indent=1))
-    print("\n".join(lines))
+    write_report(args.out, lines, table)
     return 0
 
 

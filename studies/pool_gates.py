@@ -17,12 +17,11 @@ Usage (from ``studies/``)::
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
-from pool_ranking import against_reference, norm01, top1
+from pool_ranking import against_reference, norm01, top1, write_report
 
 PAIR = ("frozen_hard", "ycb_round2")
 
@@ -109,9 +108,7 @@ def main(argv=None) -> int:
         "already carry what these checks measure, and a hard geometric gate throws away the",
         "candidates the models rank best. The default is unchanged and the test split is not run.",
     ]
-    (args.out / "README.md").write_text("\n".join(lines) + "\n")
-    (args.out / "top1.json").write_text(json.dumps(table, indent=1))
-    print("\n".join(lines))
+    write_report(args.out, lines, table)
     return 0
 
 

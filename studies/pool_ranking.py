@@ -222,6 +222,14 @@ def against_reference(results: dict, ref: dict) -> tuple[list[str], dict]:
     return lines, table
 
 
+def write_report(out: Path, lines: list[str], table: dict) -> None:
+    """A study's ``README.md`` (the markdown ``lines``) and ``top1.json`` (``table``) in ``out``,
+    and the markdown on stdout."""
+    (out / "README.md").write_text("\n".join(lines) + "\n")
+    (out / "top1.json").write_text(json.dumps(table, indent=1))
+    print("\n".join(lines))
+
+
 def model_rows(f: dict, models: list[str], groups) -> list[str]:
     """The models table: held-out AUROC from training, AUROC on the pool, within-group AUROC
     (all candidates, and the strict check's collision-free ones)."""

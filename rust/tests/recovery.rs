@@ -87,10 +87,10 @@ fn bundled_gripper() -> Arc<Gripper> {
     )
 }
 
-#[test]
-fn plan_is_the_same_on_one_and_two_threads() {
-    let mut rng = ChaCha8Rng::seed_from_u64(9);
-    let pts: Vec<[f64; 3]> = (0..1500)
+/// Points of a half cylinder (radius 3.5 cm, 10 cm tall) standing on the table, seen from −x.
+fn half_cylinder(n: usize, seed: u64) -> Vec<[f64; 3]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
         .map(|_| {
             let a: f64 = rng.random_range(-1.5..1.5);
             [
@@ -99,7 +99,12 @@ fn plan_is_the_same_on_one_and_two_threads() {
                 rng.random_range(0.0..0.1),
             ]
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn plan_is_the_same_on_one_and_two_threads() {
+    let pts = half_cylinder(1500, 9);
     let gripper = bundled_gripper();
     let run = |threads: usize| {
         let cloud = Arc::new(ObjectCloud::new(&pts).unwrap().with_band_grid(0.02));
@@ -157,17 +162,7 @@ fn hybrid_setup(
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let ebm = steingrasp::ebm::Ebm::from_file(&root.join("assets/models/frozen_group.safetensors"))
         .unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let pts: Vec<[f64; 3]> = (0..600)
-        .map(|_| {
-            let a: f64 = rng.random_range(-1.5..1.5);
-            [
-                -0.035 * a.cos(),
-                0.035 * a.sin(),
-                rng.random_range(0.0..0.1),
-            ]
-        })
-        .collect();
+    let pts = half_cylinder(600, seed);
     let subset: Vec<Vec3> = pts[..256]
         .iter()
         .map(|p| Vec3::new(p[0], p[1], p[2]))
@@ -299,25 +294,13 @@ fn batch_scores_are_the_per_pose_scores() {
     assert!(reports.iter().any(|r| r.result.penalty > 0.0));
 }
 
-/// A half cylinder (radius 3.5 cm, 10 cm tall) standing on the table, seen from −x.
-fn half_cylinder(n: usize, seed: u64) -> Arc<ObjectCloud> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let pts: Vec<[f64; 3]> = (0..n)
-        .map(|_| {
-            let a: f64 = rng.random_range(-1.5..1.5);
-            [
-                -0.035 * a.cos(),
-                0.035 * a.sin(),
-                rng.random_range(0.0..0.1),
-            ]
-        })
-        .collect();
-    Arc::new(ObjectCloud::new(&pts).unwrap().with_band_grid(0.02))
-}
-
 #[test]
 fn sgd_refinement_follows_svgd_and_lowers_the_matching_error() {
-    let cloud = half_cylinder(800, 4);
+    let cloud = Arc::new(
+        ObjectCloud::new(&half_cylinder(800, 4))
+            .unwrap()
+            .with_band_grid(0.02),
+    );
     let gripper = bundled_gripper();
     let params = |refine| PlanParams {
         particles: 8,
