@@ -97,6 +97,24 @@ impl ObjectCloud {
         (self.points[nn.item as usize], nn.distance)
     }
 
+    /// The nearest cloud point strictly closer than `radius` to `query_world` and its squared
+    /// distance, or `None`: exact, the same distance as [`Self::nearest`] gives, but a search
+    /// bounded by `radius` from the start, so a query far from the cloud ends early.
+    #[inline]
+    pub fn nearest_within(&self, query_world: &Vec3, radius: f64) -> Option<(Vec3, f64)> {
+        let one = std::num::NonZero::new(1).expect("1 is not zero");
+        self.tree
+            .nearest_n_within_exclusive::<SquaredEuclidean>(
+                &[query_world.x, query_world.y, query_world.z],
+                radius * radius,
+                one,
+                true, // sorted: the first is the nearest whatever capacity the collection has
+                false,
+            )
+            .first()
+            .map(|nn| (self.points[nn.item as usize], nn.distance))
+    }
+
     /// Indices of the cloud points within `radius` of `center_world`, in ascending index order.
     pub fn within(&self, center_world: &Vec3, radius: f64) -> Vec<usize> {
         let mut idx: Vec<usize> = self
@@ -289,6 +307,36 @@ mod tests {
             .filter(|p| (Vec3::new(p[0], p[1], p[2]) - q).norm() <= 0.3)
             .count();
         assert_eq!(within.len(), brute_n);
+    }
+
+    #[test]
+    fn nearest_within_is_the_nearest_when_closer_than_the_radius() {
+        let pts: Vec<[f64; 3]> = (0..500)
+            .map(|i| {
+                let f = i as f64;
+                [(f * 0.37).sin(), (f * 0.11).cos(), (f * 0.05).sin() * 0.5]
+            })
+            .collect();
+        let cloud = ObjectCloud::new(&pts).unwrap();
+        let (mut hits, mut misses) = (0, 0);
+        for i in 0..400 {
+            let f = i as f64;
+            let q = Vec3::new((f * 0.71).sin(), (f * 0.23).cos(), (f * 0.13).sin()) * 1.3;
+            let (y, d2) = cloud.nearest(&q);
+            for radius in [0.01, 0.05, 0.2] {
+                match cloud.nearest_within(&q, radius) {
+                    Some((z, e2)) => {
+                        hits += 1;
+                        assert_eq!((z, e2), (y, d2), "query {i}, radius {radius}");
+                    }
+                    None => {
+                        misses += 1;
+                        assert!(d2 >= radius * radius, "query {i}: missed a point at {d2}");
+                    }
+                }
+            }
+        }
+        assert!(hits > 50 && misses > 50, "{hits} hits, {misses} misses");
     }
 
     #[test]

@@ -87,6 +87,10 @@ pub struct NearbyPoints {
     local: Vec<Vec3>,
 }
 
+/// How far [`SdfGrid::lower_bound`](crate::sdf::SdfGrid::lower_bound) may exceed the trilinear
+/// value through rounding, metres (its test's tolerance).
+const LOWER_BOUND_SLACK: f64 = 1e-12;
+
 impl NearbyPoints {
     /// Collects the cloud points near the hand at `pose` for the given preshapes.
     pub fn new(cloud: &ObjectCloud, preshapes: &[&Preshape], pose: &State) -> Self {
@@ -118,12 +122,20 @@ impl NearbyPoints {
         table_z: Option<f64>,
         pose: &State,
     ) -> (f64, f64) {
+        // A point whose block lower bound exceeds the least value so far (by more than the
+        // bound's rounding) cannot lower it: skipping it leaves the full scan's minimum.
+        let sdf = &preshape.sdf;
         let obj = self
             .local
             .iter()
-            .filter(|l| preshape.sdf.contains(l))
-            .map(|l| preshape.sdf.query(l).0)
-            .fold(f64::INFINITY, f64::min);
+            .filter(|l| sdf.contains(l))
+            .fold(f64::INFINITY, |best, l| {
+                if sdf.lower_bound(l) > best + LOWER_BOUND_SLACK {
+                    best
+                } else {
+                    best.min(sdf.query(l).0)
+                }
+            });
         (obj, table_clearance(preshape, table_z, pose))
     }
 }

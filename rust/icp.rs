@@ -99,8 +99,10 @@ pub fn matching_error(
     pose: &State,
     params: &MatchParams,
 ) -> MatchResult {
+    // Correspondences beyond the cut-off count as the cut-off whatever they are, so the search
+    // can stop there: the cost is the exhaustive search's, bit for bit.
     matching_cost_with(source_local, 0..source_local.len(), pose, params, |x| {
-        Some(cloud.nearest(x))
+        cloud.nearest_within(x, params.cutoff)
     })
 }
 

@@ -199,7 +199,7 @@ fn holds(g: &Grasp, p: &PlanParams) -> bool {
         && !(g.tcp_depth < p.min_tcp_depth)
 }
 
-/// Touching inner-surface points of the +y and −y pads (exact kd-tree distances).
+/// Touching inner-surface points of the +y and −y pads (exact kd-tree searches within `dist`).
 fn pad_contacts(
     cloud: &ObjectCloud,
     pre: &crate::gripper::Preshape,
@@ -208,7 +208,7 @@ fn pad_contacts(
 ) -> (usize, usize) {
     let mut n = (0, 0);
     for (s, sign) in pre.inner_surface.iter().zip(&pre.inner_sign) {
-        if *sign != 0 && cloud.nearest(&transform(theta, s)).1 < dist * dist {
+        if *sign != 0 && cloud.nearest_within(&transform(theta, s), dist).is_some() {
             if *sign > 0 {
                 n.0 += 1;
             } else {

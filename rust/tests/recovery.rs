@@ -345,3 +345,34 @@ fn sgd_refinement_follows_svgd_and_lowers_the_matching_error() {
         "refinement raised the mean matching error from {before} to {after}"
     );
 }
+
+#[test]
+fn clearances_are_the_full_scans_minimum() {
+    // NearbyPoints::clearances skips points by the grid's block bound; the minimum must be the
+    // one a scan of every point inside the grid gives.
+    let gripper = bundled_gripper();
+    let pts = half_cylinder(1500, 11);
+    let cloud = ObjectCloud::new(&pts).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut finite = 0;
+    for _ in 0..200 {
+        let t = Vec3::new(
+            rng.random_range(-0.12..0.05),
+            rng.random_range(-0.08..0.08),
+            rng.random_range(-0.05..0.2),
+        );
+        let pose = state(&t, &steingrasp::pose::random_quaternion(&mut rng));
+        for pre in &gripper.preshapes {
+            let (obj, _) = steingrasp::collision::clearances(&cloud, pre, None, &pose);
+            let full = pts
+                .iter()
+                .map(|p| steingrasp::pose::inverse_transform(&pose, &Vec3::new(p[0], p[1], p[2])))
+                .filter(|l| pre.sdf.contains(l))
+                .map(|l| pre.sdf.query(&l).0)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(obj, full);
+            finite += obj.is_finite() as usize;
+        }
+    }
+    assert!(finite > 100, "only {finite} poses near the cloud");
+}
