@@ -285,14 +285,19 @@ pub fn voxel_downsample(points: &[[f64; 3]], voxel: f64) -> Result<Vec<[f64; 3]>
 mod tests {
     use super::*;
 
-    #[test]
-    fn nearest_is_exact() {
-        let pts: Vec<[f64; 3]> = (0..500)
+    /// Deterministic points spread over a ±1 m box.
+    fn wavy_points(n: usize) -> Vec<[f64; 3]> {
+        (0..n)
             .map(|i| {
                 let f = i as f64;
                 [(f * 0.37).sin(), (f * 0.11).cos(), (f * 0.05).sin() * 0.5]
             })
-            .collect();
+            .collect()
+    }
+
+    #[test]
+    fn nearest_is_exact() {
+        let pts = wavy_points(500);
         let cloud = ObjectCloud::new(&pts).unwrap();
         let q = Vec3::new(0.1, 0.2, 0.05);
         let brute = pts
@@ -311,12 +316,7 @@ mod tests {
 
     #[test]
     fn nearest_within_is_the_nearest_when_closer_than_the_radius() {
-        let pts: Vec<[f64; 3]> = (0..500)
-            .map(|i| {
-                let f = i as f64;
-                [(f * 0.37).sin(), (f * 0.11).cos(), (f * 0.05).sin() * 0.5]
-            })
-            .collect();
+        let pts = wavy_points(500);
         let cloud = ObjectCloud::new(&pts).unwrap();
         let (mut hits, mut misses) = (0, 0);
         for i in 0..400 {

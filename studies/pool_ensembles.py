@@ -16,12 +16,16 @@ members' energies)::
 
 from __future__ import annotations
 
-import argparse
 import sys
-from pathlib import Path
 
-import numpy as np
-from pool_ranking import against_reference, model_rows, norm01, top1, write_report
+from pool_ranking import (
+    against_reference,
+    features_study_args,
+    model_rows,
+    norm01,
+    top1,
+    write_report,
+)
 
 HARD_SEEDS = ("frozen_hard", "frozen_hard_s1", "frozen_hard_s2")
 
@@ -88,12 +92,7 @@ def decision(table: dict) -> list[str]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--features", type=Path, required=True, help="pool_ranking.py's features")
-    ap.add_argument("--out", type=Path, required=True, help="folder for the report")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    f = dict(np.load(args.features, allow_pickle=False))
+    args, f = features_study_args(__doc__, argv)
     missing = sorted({m for c in CANDIDATES.values() for m, _ in c if f"energy:{m}" not in f})
     if missing:
         raise SystemExit(f"no energies for {', '.join(missing)}: run pool_ranking.py first")

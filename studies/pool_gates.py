@@ -16,12 +16,10 @@ Usage (from ``studies/``)::
 
 from __future__ import annotations
 
-import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
-from pool_ranking import against_reference, norm01, top1, write_report
+from pool_ranking import against_reference, features_study_args, norm01, top1, write_report
 
 PAIR = ("frozen_hard", "ycb_round2")
 
@@ -83,12 +81,7 @@ def orders() -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--features", type=Path, required=True, help="pool_ranking.py's features")
-    ap.add_argument("--out", type=Path, required=True, help="folder for the report")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    f = dict(np.load(args.features, allow_pickle=False))
+    args, f = features_study_args(__doc__, argv)
     results = {name: top1(f, keys) for name, keys in orders().items()}
     ref = results["default (collision-free, then hard + round2)"]
     lines = [

@@ -222,6 +222,17 @@ def against_reference(results: dict, ref: dict) -> tuple[list[str], dict]:
     return lines, table
 
 
+def features_study_args(doc: str, argv=None) -> tuple[argparse.Namespace, dict]:
+    """A study on cached pool features: ``--features`` (this script's ``features.npz``) and
+    ``--out`` (created); returns the arguments and the loaded features."""
+    ap = argparse.ArgumentParser(description=doc.split("\n")[0])
+    ap.add_argument("--features", type=Path, required=True, help="pool_ranking.py's features")
+    ap.add_argument("--out", type=Path, required=True, help="folder for the report")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    return args, dict(np.load(args.features, allow_pickle=False))
+
+
 def write_report(out: Path, lines: list[str], table: dict) -> None:
     """A study's ``README.md`` (the markdown ``lines``) and ``top1.json`` (``table``) in ``out``,
     and the markdown on stdout."""
