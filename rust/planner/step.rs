@@ -156,12 +156,14 @@ impl SteinIcp {
     }
 
     /// One SVGD iteration; `extra_score` (one per particle) is added to `∇log p`. Past
-    /// `iterations`, one refinement iteration instead (see [`Self::refine_step`]).
+    /// `iterations` with `refine_iterations` > 0, one refinement iteration instead (see
+    /// [`Self::refine_step`]).
     pub fn step(&mut self, extra_score: Option<&[State]>) -> Result<()> {
         if let Some(e) = extra_score {
             self.check_rows(e, "extra_score")?;
         }
-        if self.iteration >= self.params.iterations {
+        // Without a refinement, steps past `iterations` stay SVGD steps, as they always were.
+        if self.params.refine_iterations > 0 && self.iteration >= self.params.iterations {
             return self.refine_step(extra_score);
         }
         let parts = self.potential_gradients();
