@@ -18,72 +18,19 @@ Usage (from ``studies/``)::
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from collections import Counter
 from pathlib import Path
 
 import numpy as np
+from online import pool_reasons, reasons, run_online
 from pool_ensembles import CANDIDATES, ensemble_keys
 from pool_ranking import bootstrap, paired, top1
-from steingrasp import plan, sim
-from steingrasp.data.generate import Group
-from steingrasp.data.shards import load_shard
-from steingrasp.io import atomic_write
-from steingrasp.sim import REASONS
-from steingrasp.splits import object_mesh
 
 
 def run_refined(pool: Path, refine: int, out: Path) -> dict[str, dict]:
     """``{group: record}`` of the default planned with ``refine`` refinement iterations on every
     pool group (resumes from ``out``)."""
-    records = json.loads(out.read_text()) if out.is_file() else {}
-    shards = sorted(pool.glob("*.npz"))
-    for k, path in enumerate(shards):
-        if path.stem in records:
-            continue
-        shard = load_shard(path)
-        meta = shard["meta"]["group"]  # the mesh is rebuilt where this machine's cache lacks it
-        view = Group(**{**meta, "mesh": str(object_mesh(meta["object"]))}).view()
-        if not np.allclose(view.points, shard["cloud"], atol=1e-6):  # stored as float32
-            raise SystemExit(f"{path.name}: the view's cloud is not the pool's; not comparable")
-        grasps = plan(
-            view.points,
-            method="as-icp+ebm",
-            table_z=view.table_z,
-            viewpoint=view.camera_pose[:3, 3],
-            seed=0,
-            threads=1,
-            refine_iterations=refine,
-        )
-        top = grasps.top(1)
-        (outcome,) = sim.evaluate(view, top, workers=1)
-        records[path.stem] = {
-            "success": bool(outcome.success),
-            "reason": outcome.reason,
-            "collision_free": bool(top.collision_free[0]),
-            "plan_s": float(grasps.timing_s["total_s"]),
-        }
-        atomic_write(out, json.dumps(records, indent=1))
-        print(f"\rrefine {refine}: {k + 1}/{len(shards)} groups", end="", file=sys.stderr)
-    print(file=sys.stderr)
-    return records
-
-
-def reasons(names) -> str:
-    """``"missed 32, dropped_on_shake 31, ..."``: the failures among ``names``, most first."""
-    counts = Counter(n for n in names if n != "success")
-    return ", ".join(f"{k} {v}" for k, v in counts.most_common())
-
-
-def pool_reasons(f: dict, members) -> list[str]:
-    """The outcome of the default's top grasp in every labelled pool (reason names)."""
-    out, groups = [], f["group"]
-    for g in np.unique(groups):
-        rows = {k: v[groups == g] for k, v in f.items()}
-        code = rows["reason"][np.lexsort(ensemble_keys(members)(rows))[0]]
-        out.append(REASONS[int(code)])
-    return out
+    return run_online(pool, out, f"refine {refine}", refine_iterations=refine)
 
 
 def main(argv=None) -> int:
