@@ -153,6 +153,27 @@ fn bench_plan(c: &mut Criterion) {
     group.finish();
 }
 
+/// The final ranking alone (every particle at every preshape: exact matching errors,
+/// clearances, closing-region counts), on the particles of one finished plan.
+fn bench_rank(c: &mut Criterion) {
+    let cloud = Arc::new(
+        ObjectCloud::new(&partial_cylinder(8))
+            .unwrap()
+            .with_band_grid(0.02),
+    );
+    let g = gripper();
+    let preshapes: Vec<usize> = (0..g.preshapes.len()).collect();
+    let mut run =
+        SteinIcp::new(cloud, g, preshapes, Some(0.0), None, PlanParams::default()).unwrap();
+    run.run().unwrap();
+    let mut group = c.benchmark_group("as_icp_rank");
+    group.sample_size(20);
+    group.bench_function("224_particles_7_preshapes", |b| {
+        b.iter(|| run.finish(None).unwrap())
+    });
+    group.finish();
+}
+
 /// One of the default's two models (frozen_hard): its object feature (256 points, once per plan) and its energy with
 /// and without the pose gradient over J poses at the widest preshape (the hybrid's per-iteration
 /// call at J = 32; the default's ranking of AS-ICP's 224 grasps at J = 224, no gradient).
@@ -191,6 +212,7 @@ criterion_group!(
     bench_sdf,
     bench_svgd_step,
     bench_plan,
+    bench_rank,
     bench_ebm
 );
 criterion_main!(benches);

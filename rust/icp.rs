@@ -106,6 +106,27 @@ pub fn matching_error(
     })
 }
 
+/// The cost of [`matching_error`] alone, without its gradient (what the ranking needs): the same
+/// sum in the same order, so the same value bit for bit, for about the queries' time alone.
+pub fn matching_error_cost(
+    cloud: &ObjectCloud,
+    source_local: &[Vec3],
+    pose: &State,
+    params: &MatchParams,
+) -> f64 {
+    let n = source_local.len().max(1) as f64;
+    let cut2 = params.cutoff * params.cutoff;
+    let inv_l2 = 1.0 / (params.length_scale * params.length_scale);
+    let mut sum = 0.0;
+    for s in source_local {
+        sum += match cloud.nearest_within(&transform(pose, s), params.cutoff) {
+            Some((_, d2)) if d2 < cut2 => d2,
+            _ => cut2,
+        };
+    }
+    sum * inv_l2 / n
+}
+
 /// [`matching_error`] of each pose of a batch, in parallel over the poses (rayon's pool).
 pub fn matching_errors(
     cloud: &ObjectCloud,
@@ -171,6 +192,32 @@ mod tests {
             );
         }
         let _ = normalize(&[1.0, 0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn cost_alone_is_the_matching_errors_cost_bit_for_bit() {
+        let cloud = ObjectCloud::new(&random_cloud(500, 4)).unwrap();
+        let source: Vec<Vec3> = random_cloud(80, 5)
+            .iter()
+            .map(|p| Vec3::new(p[0], p[1], p[2]) * 0.8)
+            .collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        let params = MatchParams::default();
+        let mut partly_matched = 0;
+        for _ in 0..200 {
+            let t = Vec3::new(
+                rng.random::<f64>() * 0.1 - 0.025,
+                rng.random::<f64>() * 0.1 - 0.025,
+                rng.random::<f64>() * 0.1 - 0.025,
+            );
+            let pose = state(&t, &random_quaternion(&mut rng));
+            let full = matching_error(&cloud, &source, &pose, &params);
+            partly_matched += (full.matched > 0 && full.matched < source.len()) as usize;
+            let alone = matching_error_cost(&cloud, &source, &pose, &params);
+            assert_eq!(alone.to_bits(), full.cost.to_bits(), "pose {pose:?}");
+        }
+        // The poses cover the cut-off's both sides, not only all-near or all-far cases.
+        assert!(partly_matched > 20, "{partly_matched}");
     }
 
     #[test]

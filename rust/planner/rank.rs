@@ -5,7 +5,7 @@ use super::{PlanParams, SteinIcp};
 use crate::cloud::ObjectCloud;
 use crate::collision::NearbyPoints;
 use crate::error::{CoreError, Result};
-use crate::icp::matching_error;
+use crate::icp::matching_error_cost;
 use crate::pose::{transform, State};
 use rayon::prelude::*;
 
@@ -98,13 +98,12 @@ impl SteinIcp {
             .map(|&k| {
                 (
                     k,
-                    matching_error(
+                    matching_error_cost(
                         &self.cloud,
                         &self.gripper.preshapes[k].inner_surface,
                         theta,
                         &p.matching,
-                    )
-                    .cost,
+                    ),
                 )
             })
             .collect();
