@@ -59,7 +59,7 @@ def test_written_grasps_are_the_best(planned):
     out, tmp = planned
     assert out.returncode == 0, out.stderr
     d = json.loads((tmp / "g.json").read_text())
-    assert d["method"] == "as-icp+ebm"  # the default
+    assert d["method"] == "as-icp+proposals+ebm"  # the default
     # The grasps that pass the strict check come first (score > 0), best first; the strict
     # collision flag is reported per grasp.
     scores = [g["score"] for g in d["grasps"]]
@@ -245,7 +245,7 @@ def test_default_plans_without_any_extra(tmp_path):
         OPTIONAL, "plan", CLOUD, "-o", tmp_path / "g.json", "--render", tmp_path / "g.png", "-q"
     )
     assert out.returncode == 0, out.stderr
-    assert json.loads((tmp_path / "g.json").read_text())["method"] == "as-icp+ebm"
+    assert json.loads((tmp_path / "g.json").read_text())["method"] == "as-icp+proposals+ebm"
 
 
 def test_a_missing_extra_is_named_and_planning_needs_none(tmp_path):

@@ -25,6 +25,7 @@ LEARNED = (
     "hybrid+rerank",
     "hybrid+rerank3",
     "as-icp+ebm",
+    "as-icp+proposals+ebm",
 )
 needs_model = pytest.mark.skipif(
     not model_paths("ycb_group")[0].is_file(), reason="no bundled model"
@@ -111,6 +112,7 @@ def test_learned_methods_flag_collisions_truthfully(method):
         "hybrid+rerank",
         "hybrid+rerank3",
         "as-icp+ebm",
+        "as-icp+proposals+ebm",
     )
     if method in pooled:
         assert len(free) >= 1
@@ -125,6 +127,25 @@ def test_learned_methods_flag_collisions_truthfully(method):
     assert np.all(np.diff(g.scores[first]) <= 1e-12)
     for key in ("ebm_load_s", "energy_s", "svgd_s", "total_s"):
         assert key in g.timing_s
+
+
+@needs_model
+def test_the_default_reorders_as_icp_and_the_proposals_by_the_ensemble():
+    view = soup_view()
+    kw = dict(
+        table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], iterations=20, particles=4, seed=3
+    )
+    base = steingrasp.plan(view.points, method="as-icp+proposals", **kw)
+    ens = steingrasp.plan(view.points, **kw)
+    assert ens.method == "as-icp+proposals+ebm"
+    key = lambda g: sorted(map(tuple, np.round(g.poses.reshape(len(g), -1), 12)))  # noqa: E731
+    assert key(base) == key(ens)  # the same pool (AS-ICP's 28 grasps and the proposals)
+    assert len(ens) > 7 * 4
+    order = steingrasp.plan(view.points, method="as-icp+ebm", **kw)
+    assert len(order) == 7 * 4  # AS-ICP's grasps alone
+    free = ens.collision_free
+    assert not np.any(np.diff(free.astype(int)) > 0)
+    assert np.all(np.diff(ens.scores[free]) <= 1e-12)
 
 
 @needs_model

@@ -66,7 +66,7 @@ def test_the_wheel_plans_on_its_own(wheel, tmp_path):
     exe = venv / "bin" / "steingrasp"
     run([exe, "plan", cloud, "-o", "g.json", "--render", "g.png", "-q"], cwd=work, env=env)
     grasps = json.loads((work / "g.json").read_text())
-    assert grasps["method"] == "as-icp+ebm" and len(grasps["grasps"]) >= 1
+    assert grasps["method"] == "as-icp+proposals+ebm" and len(grasps["grasps"]) >= 1
     assert (work / "g.png").read_bytes()[:4] == b"\x89PNG"
     # The paper's hybrid and its cost variant need no torch either: their loop runs in the core.
     # On this view (no viewpoint) neither ends with a collision-free particle: exit status 3,

@@ -94,7 +94,8 @@ def plan(
         The object's observed points (segmented: all are the object), world frame (+z up), m.
     method : str
         One of :data:`METHODS` (:mod:`steingrasp.methods` says what each does): the default
-        ``"as-icp+ebm"`` orders AS-ICP's grasps by two energy models; ``"as-icp"`` and
+        ``"as-icp+proposals+ebm"`` orders AS-ICP's grasps and the heuristic proposals by two
+        energy models (``"as-icp+ebm"``: AS-ICP's grasps alone); ``"as-icp"`` and
         ``"proposals"`` use no model; ``"hybrid"`` is the paper's. The learned methods take
         ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
     gripper : str or path

@@ -311,7 +311,8 @@ def _add_method_arguments(pl) -> None:
     pl.add_argument(
         "--method",
         default=None,
-        help="as-icp+ebm (default: AS-ICP's grasps ordered by two energy models), hybrid (the "
+        help="as-icp+proposals+ebm (default: AS-ICP's grasps and heuristic proposals ordered by "
+        "two energy models), as-icp+ebm (AS-ICP's grasps alone), hybrid (the "
         "paper's), hybrid+rerank3, hybrid+rerank, hybrid+fallback, hybrid+cost+fallback, "
         "hybrid+cost, hybrid-metrics, ebm, as-icp, proposals or as-icp+proposals (the last three "
         "without a model)",

@@ -33,6 +33,7 @@ ALL_METHODS = (
     "hybrid+rerank",
     "hybrid+rerank3",
     "as-icp+ebm",
+    "as-icp+proposals+ebm",
 )
 #: Methods that take an energy model, written ``METHOD:MODEL`` to name another model than the
 #: default (e.g. ``hybrid:ycb_round2``, the second-round model of the data loop).

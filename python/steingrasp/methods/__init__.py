@@ -9,7 +9,8 @@ models, request.
 
 - :mod:`.as_icp`: ``as-icp``, ``proposals``, ``as-icp+proposals`` (no model)
 - :mod:`.hybrid`: ``ebm``, ``hybrid-metrics``, ``hybrid`` (the paper's) and its variants
-- :mod:`.rerank`: ``as-icp+ebm`` (the default), and the ensemble step of ``hybrid+rerank``
+- :mod:`.rerank`: ``as-icp+proposals+ebm`` (the default), ``as-icp+ebm``, and the ensemble
+  step of ``hybrid+rerank``
 """
 
 from __future__ import annotations
@@ -19,12 +20,13 @@ from collections.abc import Callable
 from .as_icp import plan_as_icp, plan_as_icp_proposals, plan_proposals
 from .hybrid import hybrid_methods
 from .request import PlanRequest
-from .rerank import plan_pool_rank
+from .rerank import plan_pool_rank, plan_pool_rank_proposals
 
 #: The method ``plan`` uses unless told otherwise, chosen on the frozen split's validation
-#: objects only (``reports/validation_v2``): AS-ICP's 224 grasps, collision-free by the strict
-#: check first, then ordered by two energy models (:data:`.rerank.POOL_MODELS`).
-DEFAULT_METHOD = "as-icp+ebm"
+#: objects only (``reports/validation_v2/proposals``): AS-ICP's 224 grasps and the heuristic
+#: proposals in one pool, collision-free by the strict check first, then ordered by two energy
+#: models (:data:`.rerank.POOL_MODELS`).
+DEFAULT_METHOD = "as-icp+proposals+ebm"
 
 #: Method name -> planner, in the order the CLI lists them (and the plots colour them).
 METHODS: dict[str, Callable[[PlanRequest], tuple[dict, dict]]] = {
@@ -33,6 +35,7 @@ METHODS: dict[str, Callable[[PlanRequest], tuple[dict, dict]]] = {
     "as-icp+proposals": plan_as_icp_proposals,
     **hybrid_methods(),
     "as-icp+ebm": plan_pool_rank,
+    "as-icp+proposals+ebm": plan_pool_rank_proposals,
 }
 
 __all__ = ["DEFAULT_METHOD", "METHODS", "PlanRequest"]

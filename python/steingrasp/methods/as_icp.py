@@ -11,12 +11,11 @@ from ..grasps import tq_from_pose
 from .request import PlanRequest
 
 
-def plan_as_icp(req: PlanRequest) -> tuple[dict, dict]:
-    """``as-icp``: Annealed Stein ICP over all preshapes; the core's result arrays and timings."""
-    t0 = time.perf_counter()
+def run_svgd(req: PlanRequest):
+    """AS-ICP's SVGD over all preshapes (and the optional refinement: the core's step switches
+    to it past ``iterations``), with a progress bar when asked; the finished core run."""
     run = req.stein_icp()
     defaults = _core.default_params()
-    # SVGD, then the optional refinement (the core's step switches to it past ``iterations``).
     iterations = sum(
         int(req.params.get(k, defaults[k])) for k in ("iterations", "refine_iterations")
     )
@@ -33,6 +32,13 @@ def plan_as_icp(req: PlanRequest) -> tuple[dict, dict]:
             bar.update(run.iteration - bar.n)
     if bar is not None:
         bar.close()
+    return run
+
+
+def plan_as_icp(req: PlanRequest) -> tuple[dict, dict]:
+    """``as-icp``: Annealed Stein ICP over all preshapes; the core's result arrays and timings."""
+    t0 = time.perf_counter()
+    run = run_svgd(req)
     t1 = time.perf_counter()
     result = run.finish()
     t2 = time.perf_counter()
@@ -73,11 +79,16 @@ def plan_proposals(req: PlanRequest) -> tuple[dict, dict]:
 def plan_as_icp_proposals(req: PlanRequest) -> tuple[dict, dict]:
     """``as-icp+proposals``: AS-ICP's particles and the proposals in one pool, ranked together."""
     t0 = time.perf_counter()
-    run = req.stein_icp()
-    run.run()
+    run = run_svgd(req)
     t1 = time.perf_counter()
     result = run.rank(np.vstack([run.states, proposal_states(req)]))
     return result, {"svgd_s": t1 - t0, "ranking_s": time.perf_counter() - t1}
 
 
-__all__ = ["plan_as_icp", "plan_as_icp_proposals", "plan_proposals", "proposal_states"]
+__all__ = [
+    "plan_as_icp",
+    "plan_as_icp_proposals",
+    "plan_proposals",
+    "proposal_states",
+    "run_svgd",
+]

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from .as_icp import plan_as_icp
+from .as_icp import plan_as_icp, plan_as_icp_proposals
 from .models import get_core_model, model_pairs
 from .ordering import RERANK_TABLE_CLEARANCE, by_ensemble, rerank_gate
 from .request import PlanRequest
@@ -32,10 +32,14 @@ RERANK3_MODELS = (("ycb_round3", 1.0), (RERANK_MODEL, RERANK_MODEL_WEIGHT))
 _HYBRID_ONLY = ("energy_weight", "energy_decay", "error_weight")
 
 
-def plan_pool_rank(req: PlanRequest, *, models: tuple = POOL_MODELS) -> tuple[dict, dict]:
+def plan_pool_rank(req: PlanRequest, *, models: tuple = POOL_MODELS, base=plan_as_icp):
     """``as-icp+ebm``: AS-ICP over all preshapes (the pool its training data labels), ordered
     collision-free first, then by the ensemble's normalised energies (:data:`POOL_MODELS`;
-    ``model=`` puts one model in their place). The energies come from the Rust core."""
+    ``model=`` puts one model in their place). The energies come from the Rust core.
+
+    ``base`` is the planner whose pool is ordered (:func:`plan_pool_rank_proposals` passes
+    AS-ICP's grasps and the heuristic proposals together); it returns ``(result, timing)``.
+    """
     params = dict(req.params)
     if "model" in params:  # ``as-icp+ebm:MODEL``: that model alone
         models = ((params.pop("model"), 1.0),)
@@ -43,7 +47,7 @@ def plan_pool_rank(req: PlanRequest, *, models: tuple = POOL_MODELS) -> tuple[di
     for name in _HYBRID_ONLY:
         params.pop(name, None)
     loaded = [(get_core_model(name), w) for name, w in models]
-    result, timing = plan_as_icp(req.with_params(params))
+    result, timing = base(req.with_params(params))
     t0 = time.perf_counter()
     poses = np.asarray(result["poses"], float)
     widths = np.asarray(result["width"], float)
@@ -51,6 +55,15 @@ def plan_pool_rank(req: PlanRequest, *, models: tuple = POOL_MODELS) -> tuple[di
     out = by_ensemble(result, energies, [w for _, w in loaded], result["collision_free"])
     load_s = sum(s for (_, s), _ in loaded)
     return out, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
+
+
+def plan_pool_rank_proposals(req: PlanRequest, *, models: tuple = POOL_MODELS):
+    """``as-icp+proposals+ebm`` (the default): AS-ICP's 224 grasps and the heuristic proposals
+    (:mod:`steingrasp.proposals`, about 60 per view) in one pool, in ``as-icp+ebm``'s order:
+    collision-free by the strict check first, then the mean of the two models' min–max
+    normalised energies over the whole pool. Chosen on labelled validation pools
+    (``reports/validation_v2/proposals``)."""
+    return plan_pool_rank(req, models=models, base=plan_as_icp_proposals)
 
 
 def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
@@ -76,5 +89,6 @@ __all__ = [
     "RERANK_MODELS",
     "RERANK_MODEL_WEIGHT",
     "plan_pool_rank",
+    "plan_pool_rank_proposals",
     "rerank_pool",
 ]
