@@ -23,6 +23,7 @@ from pathlib import Path
 
 import steingrasp
 from steingrasp.assets import asset_dir
+from steingrasp.planning import DEFAULT_METHOD
 from steingrasp.views import View
 
 LOAD_SNIPPET = """
@@ -39,7 +40,8 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument(
         "--methods",
-        default="as-icp,as-icp+ebm,hybrid,hybrid+fallback,hybrid+rerank,hybrid+rerank3,hybrid+cost",
+        default="as-icp,as-icp+proposals+ebm,as-icp+ebm,hybrid,hybrid+fallback,hybrid+rerank,"
+        "hybrid+rerank3,hybrid+cost",
     )
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
@@ -137,8 +139,8 @@ def targets(total: dict, fresh: dict) -> dict:
         out[name] = {"ratio": ratio, "limit": limit, "met": bool(ratio <= limit)}
         print(f"{name}: {ratio:.2f} (target <= {limit}) {'met' if ratio <= limit else 'MISSED'}")
 
-    if "as-icp" in total and "as-icp+ebm" in total:
-        check("default / as-icp, plan time", total["as-icp+ebm"] / total["as-icp"], 1.0)
+    if "as-icp" in total and DEFAULT_METHOD in total:
+        check("default / as-icp, plan time", total[DEFAULT_METHOD] / total["as-icp"], 1.0)
     if "as-icp" in total and "hybrid" in total:
         check("hybrid / as-icp, plan time", total["hybrid"] / total["as-icp"], 0.6)
     d, a = fresh["default"], fresh["as-icp"]

@@ -44,6 +44,7 @@ def test_generation_writes_documented_shards(box_groups, tmp_path):
     assert shard["labels"].dtype == bool and shard["reasons"].shape == (m,)
     assert shard["cloud"].shape[1] == 3 and np.isfinite(shard["cloud"]).all()
     assert shard["meta"]["versions"]["mujoco"] and shard["meta"]["group"]["object"] == "box"
+    assert "commit" in shard["meta"]["source"]  # the planner that made it
     # A label is success exactly when the reason is.
     success = shard["meta"]["reasons"].index("success")
     assert np.array_equal(shard["labels"], shard["reasons"] == success)

@@ -121,6 +121,7 @@ def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: i
         Planner seed.
     """
     from .. import plan, sim
+    from ..experiment.run import source_commit
     from ..planning import prepare_cloud
 
     path = Path(out_dir) / f"{group.name}.npz"
@@ -153,6 +154,8 @@ def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: i
         "reasons": list(sim.REASONS),
         "plan_params": plan_params,
         "versions": _versions(),
+        # Which planner made the pool: a shard that no longer replans is then traced to it.
+        "source": source_commit(),
         "timing_s": {"plan": t1 - t0, "evaluate": t2 - t1},
         "mesh_sha256": view.mesh_sha256,
     }
