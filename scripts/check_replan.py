@@ -19,11 +19,10 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
 from steingrasp import plan
 from steingrasp.baselines import top_down
 from steingrasp.data.generate import Group
-from steingrasp.experiment.run import parse_method
+from steingrasp.experiment.run import parse_method, record_difference
 from steingrasp.splits import object_mesh
 
 
@@ -52,15 +51,6 @@ def replan(shard: dict, seed: int):
     return grasps.top(1)
 
 
-def difference(top, record: dict) -> float:
-    """Largest absolute difference of TCP, quaternion and width (0.0: bit for bit equal)."""
-    return max(
-        float(np.abs(top.tcp[0] - record["tcp"]).max()),
-        float(np.abs(top.quaternions[0] - record["quaternion"]).max()),
-        abs(float(top.widths[0]) - record["width"]),
-    )
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", type=Path, required=True, help="experiment run folder")
@@ -77,7 +67,7 @@ def main(argv=None) -> int:
             for rec in shard["records"]:
                 if rec["seed"] not in seeds:
                     continue
-                d = difference(replan(shard, rec["seed"]), rec)
+                d = record_difference(replan(shard, rec["seed"]), rec)
                 differing += d != 0.0
                 state = "identical" if d == 0.0 else f"differs by {d:.2e}"
                 print(f"{method} {group} seed {rec['seed']}: {state}", flush=True)

@@ -152,6 +152,12 @@ def test_a_shard_short_of_seeds_is_extended_not_redone(tmp_path):
     )
     assert "planner parameters" in other["failed"][task.name]
     assert load_task_shard(path)["records"] == shard["records"]
+    # A recorded seed the code no longer plans (here: a record moved by 1e-9 m) is not extended.
+    shard["records"][-1]["tcp"][0] += 1e-9
+    path.write_text(json.dumps(shard))
+    moved = run_experiment([task], tmp_path, seeds=3, plan_params=params, progress=False)
+    assert "no longer plans the recorded grasp" in moved["failed"][task.name]
+    assert load_task_shard(path)["records"] == shard["records"]
 
 
 def _fails_on_two(x: int) -> int:

@@ -15,6 +15,8 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..data.generate import Group
 from ..io import atomic_write
 
@@ -96,7 +98,9 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
     """Plans the seeds the task's shard lacks (the naive baseline once), executes each plan's top
     grasp and writes the shard; returns its path.
 
-    ValueError if an existing shard was made with other planner parameters (it is left as is).
+    ValueError if an existing shard was made with other planner parameters, or if its last
+    recorded seed no longer plans the recorded grasp bit for bit (the code or a model changed:
+    extending it would mix two planners, docs/splits.md); the shard is left as is.
     """
     from .. import plan, sim
     from ..baselines import top_down
@@ -117,21 +121,34 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
     method, model = parse_method(task.method)
     view = task.group.view()
     cam = view.camera_pose[:3, 3]
-    for seed in range(len(records), seeds_needed(task.method, seeds)):
-        t0 = time.perf_counter()
+
+    def plan_seed(seed: int):
         if method == "naive":
-            grasps = top_down(view.points, view.table_z)
-        else:
-            grasps = plan(
-                view.points,
-                method=method,
-                table_z=view.table_z,
-                viewpoint=cam,
-                seed=seed,
-                threads=1,
-                **plan_params,
-                **model,
+            return top_down(view.points, view.table_z)
+        return plan(
+            view.points,
+            method=method,
+            table_z=view.table_z,
+            viewpoint=cam,
+            seed=seed,
+            threads=1,
+            **plan_params,
+            **model,
+        )
+
+    wanted = seeds_needed(task.method, seeds)
+    if records and len(records) < wanted:
+        last = records[-1]
+        d = record_difference(plan_seed(int(last["seed"])).top(1), last)
+        if d != 0.0:
+            raise ValueError(
+                f"{path}: seed {last['seed']} no longer plans the recorded grasp (differs by "
+                f"{d:.2e}); the code or a model changed since, so its seeds cannot be extended. "
+                "Re-run the method in full in a new folder (docs/splits.md)"
             )
+    for seed in range(len(records), wanted):
+        t0 = time.perf_counter()
+        grasps = plan_seed(seed)
         plan_s = time.perf_counter() - t0
         top = grasps.top(1)
         (outcome,) = sim.evaluate(view, top, workers=1)
@@ -163,6 +180,16 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
     }
     atomic_write(path, json.dumps(shard, indent=1))
     return str(path)
+
+
+def record_difference(top, record: dict) -> float:
+    """Largest absolute difference between a plan's top grasp (a one-grasp ``GraspSet``) and a
+    shard record: TCP, quaternion and width (0.0: bit for bit equal)."""
+    return max(
+        float(np.abs(top.tcp[0] - np.asarray(record["tcp"])).max()),
+        float(np.abs(top.quaternions[0] - np.asarray(record["quaternion"])).max()),
+        abs(float(top.widths[0]) - float(record["width"])),
+    )
 
 
 def source_commit() -> dict:
@@ -260,6 +287,7 @@ __all__ = [
     "ExperimentTask",
     "load_task_shard",
     "parse_method",
+    "record_difference",
     "record_invocation",
     "run_experiment",
     "seeds_needed",
