@@ -15,7 +15,8 @@ every proposal of the same validation groups whose AS-ICP pools ``pool_ranking.p
 The orders are fixed here before any is scored. Usage (from ``studies/``)::
 
     python pool_proposals.py --features ../reports/validation_v2/features.npz \\
-        --pool ../data/frozen_validation_proposals --out ../reports/validation_v2/proposals
+        --pool ../data/frozen_validation_proposals --out ../reports/validation_v2/proposals \\
+        --online-every 16
 
 ``--pool`` was made by ``steingrasp data generate --objects validation --views eval --method
 proposals --limit 212 --workers 2 --out data/frozen_validation_proposals`` (the first 212 groups
@@ -82,11 +83,44 @@ def first_source(f: dict, keys) -> dict[str, bool]:
     return out
 
 
+def online_check(f: dict, asicp_pool: Path, props_pool: Path, every: int) -> tuple[int, int]:
+    """Plans ``as-icp+proposals+ebm`` (seed 0) on every ``every``-th group and counts the groups
+    whose top grasp is the pose this study's pooled order puts first (within 1e-9: one pose of
+    the online check above differed from its stored copy by 7e-16 m): ``(same, checked)``."""
+    from steingrasp import plan
+    from steingrasp.data.generate import Group
+    from steingrasp.data.shards import load_shard
+    from steingrasp.splits import object_mesh
+
+    groups = sorted(set(f["group"]))[::every]
+    same = 0
+    for g in groups:
+        rows = {k: v[f["group"] == g] for k, v in f.items()}
+        i = np.lexsort(default_keys(rows))[0]
+        shard = load_shard((props_pool if rows["proposal"][i] else asicp_pool) / f"{g}.npz")
+        meta = shard["meta"]["group"]
+        view = Group(**{**meta, "mesh": str(object_mesh(meta["object"]))}).view()
+        grasps = plan(
+            view.points,
+            method="as-icp+proposals+ebm",
+            table_z=view.table_z,
+            viewpoint=view.camera_pose[:3, 3],
+            seed=0,
+            threads=1,
+        )
+        same += bool(np.abs(grasps.poses[0] - shard["poses"][rows["order"][i]]).max() < 1e-9)
+    return same, len(groups)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--features", type=Path, required=True, help="pool_ranking.py's features")
     ap.add_argument("--pool", type=Path, required=True, help="labelled proposal shards")
     ap.add_argument("--out", type=Path, required=True, help="folder for features and report")
+    ap.add_argument("--asicp-pool", type=Path, default=Path("../data/frozen_validation"))
+    ap.add_argument(
+        "--online-every", type=int, default=0, help="plan the method on every N-th group (0: no)"
+    )
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     asicp = dict(np.load(args.features, allow_pickle=False))
@@ -145,6 +179,15 @@ def main(argv=None) -> int:
         ),
         "",
     ]
+    if args.online_every:
+        same, checked = online_check(f, args.asicp_pool, args.pool, args.online_every)
+        lines += [
+            f"Offline equals online: `as-icp+proposals+ebm` planned at seed 0 on every "
+            f"{args.online_every}th group put this study's first grasp first in {same} of "
+            f"{checked} groups (the same pose, within 1e-9).",
+            "",
+        ]
+        table["_online"] = {"same": same, "checked": checked}
     m, lo, hi = bootstrap(results["ceiling: both"])
     table["_summary"] = {
         "proposals_first": len(from_props),
