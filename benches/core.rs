@@ -13,7 +13,7 @@ use steingrasp::cloud::ObjectCloud;
 use steingrasp::collision::collision_penalty;
 use steingrasp::ebm::Ebm;
 use steingrasp::gripper::Gripper;
-use steingrasp::icp::{matching_cost, MatchParams};
+use steingrasp::icp::{matching_cost, matching_error, matching_error_cost, MatchParams};
 use steingrasp::planner::{PlanParams, SteinIcp};
 use steingrasp::pose::{random_quaternion, state, Vec3};
 
@@ -72,6 +72,36 @@ fn bench_matching(c: &mut Criterion) {
             }
         })
     });
+    // The ranking's exact matching errors over the whole inner surface of every preshape, with
+    // the gradient it does not use (as before `matching_error_cost`) and without.
+    let near: Vec<_> = random_poses(224, 3)
+        .into_iter()
+        .map(|mut p| {
+            p[2] = 0.08 + 0.3 * (p[2] - 0.075); // hand origins near the cylinder, not above it
+            p
+        })
+        .collect();
+    let mut group = c.benchmark_group("matching_error/224_poses_x_7_preshapes");
+    group.sample_size(20);
+    group.bench_function("with_gradient", |b| {
+        b.iter(|| {
+            for p in &near {
+                for pre in &g.preshapes {
+                    black_box(matching_error(&cloud, &pre.inner_surface, p, &params).cost);
+                }
+            }
+        })
+    });
+    group.bench_function("cost_alone", |b| {
+        b.iter(|| {
+            for p in &near {
+                for pre in &g.preshapes {
+                    black_box(matching_error_cost(&cloud, &pre.inner_surface, p, &params));
+                }
+            }
+        })
+    });
+    group.finish();
 }
 
 fn bench_sdf(c: &mut Criterion) {
