@@ -19,10 +19,8 @@ import json
 import sys
 from pathlib import Path
 
-from steingrasp import plan
-from steingrasp.baselines import top_down
 from steingrasp.data.generate import Group
-from steingrasp.experiment.run import parse_method, record_difference
+from steingrasp.experiment.run import record_difference, seed_planner
 from steingrasp.splits import object_mesh
 
 
@@ -35,20 +33,7 @@ def replan(shard: dict, seed: int):
     """The top grasp the checkout plans for a shard's group, method and seed."""
     meta = shard["group"]
     view = Group(**{**meta, "mesh": str(object_mesh(meta["object"]))}).view()
-    method, model = parse_method(shard["method"])
-    if method == "naive":
-        return top_down(view.points, view.table_z).top(1)
-    grasps = plan(
-        view.points,
-        method=method,
-        table_z=view.table_z,
-        viewpoint=view.camera_pose[:3, 3],
-        seed=seed,
-        threads=1,
-        **shard["plan_params"],
-        **model,
-    )
-    return grasps.top(1)
+    return seed_planner(shard["method"], view, shard["plan_params"])(seed).top(1)
 
 
 def main(argv=None) -> int:

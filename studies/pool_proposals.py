@@ -112,6 +112,25 @@ def online_check(f: dict, asicp_pool: Path, props_pool: Path, every: int) -> tup
     return same, len(groups)
 
 
+def decision(table: dict) -> list[str]:
+    """The report's decision paragraph: whether the pooled order clears the default."""
+    d, dlo, dhi = table["AS-ICP + proposals, collision-free, then hard + round2"]["minus_default"]
+    return [
+        "## Decision: " + ("adopt the pooled order" if dlo > 0 else "the default is unchanged"),
+        "",
+        f"AS-ICP's grasps and the proposals in one pool, in the default's order, are "
+        f"{d * 100:+.1f} points from the default ({dlo * 100:+.1f}..{dhi * 100:+.1f}, paired "
+        "over objects). "
+        + (
+            "Its interval is above zero: it becomes the default, `as-icp+proposals+ebm`, and the "
+            "test split is run once for it."
+            if dlo > 0
+            else "Its interval spans zero; not adopted."
+        ),
+        "",
+    ]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--features", type=Path, required=True, help="pool_ranking.py's features")
@@ -164,21 +183,7 @@ def main(argv=None) -> int:
         f"and {a['collision_free'].mean():.3f}).",
         "",
     ]
-    d, dlo, dhi = table["AS-ICP + proposals, collision-free, then hard + round2"]["minus_default"]
-    lines += [
-        "## Decision: " + ("adopt the pooled order" if dlo > 0 else "the default is unchanged"),
-        "",
-        f"AS-ICP's grasps and the proposals in one pool, in the default's order, are "
-        f"{d * 100:+.1f} points from the default ({dlo * 100:+.1f}..{dhi * 100:+.1f}, paired "
-        "over objects). "
-        + (
-            "Its interval is above zero: it becomes the default, `as-icp+proposals+ebm`, and the "
-            "test split is run once for it."
-            if dlo > 0
-            else "Its interval spans zero; not adopted."
-        ),
-        "",
-    ]
+    lines += decision(table)
     if args.online_every:
         same, checked = online_check(f, args.asicp_pool, args.pool, args.online_every)
         lines += [

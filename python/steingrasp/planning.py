@@ -95,9 +95,8 @@ def plan(
     method : str
         One of :data:`METHODS` (:mod:`steingrasp.methods` says what each does): the default
         ``"as-icp+proposals+ebm"`` orders AS-ICP's grasps and the heuristic proposals by two
-        energy models (``"as-icp+ebm"``: AS-ICP's grasps alone); ``"as-icp"`` and
-        ``"proposals"`` use no model; ``"hybrid"`` is the paper's. The learned methods take
-        ``model=`` (a bundled name or a ``.safetensors`` path; default ``ycb_round2``).
+        energy models (``"as-icp+ebm"``: AS-ICP's alone); ``"as-icp"``, ``"proposals"`` use no
+        model; ``"hybrid"`` is the paper's. Learned methods take ``model=`` (a name or a path).
     gripper : str or path
         A bundled gripper's name or a ``gripper.json``.
     particles, iterations : int

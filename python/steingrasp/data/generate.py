@@ -121,8 +121,8 @@ def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: i
         Planner seed.
     """
     from .. import plan, sim
-    from ..experiment.run import source_commit
     from ..planning import prepare_cloud
+    from ..provenance import source_commit
 
     path = Path(out_dir) / f"{group.name}.npz"
     t0 = time.perf_counter()

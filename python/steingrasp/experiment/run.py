@@ -19,6 +19,7 @@ import numpy as np
 
 from ..data.generate import Group
 from ..io import atomic_write
+from ..provenance import source_commit
 
 #: Methods of the experiment: the naive baseline and the planner's methods.
 ALL_METHODS = (
@@ -94,6 +95,42 @@ def seeds_needed(method: str, seeds: int) -> int:
     return 1 if method == "naive" else int(seeds)
 
 
+def seed_planner(method_spec: str, view, plan_params: dict):
+    """``plan(seed) -> GraspSet`` of a method (``METHOD[:MODEL]``) on a group's view, as the
+    experiment plans it (one thread, the view's camera as the viewpoint)."""
+    from .. import plan
+    from ..baselines import top_down
+
+    method, model = parse_method(method_spec)
+
+    def plan_seed(seed: int):
+        if method == "naive":
+            return top_down(view.points, view.table_z)
+        return plan(
+            view.points,
+            method=method,
+            table_z=view.table_z,
+            viewpoint=view.camera_pose[:3, 3],
+            seed=seed,
+            threads=1,
+            **plan_params,
+            **model,
+        )
+
+    return plan_seed
+
+
+def check_replans(path, record: dict, plan_seed) -> None:
+    """ValueError unless ``plan_seed`` plans the record's grasp again, bit for bit."""
+    d = record_difference(plan_seed(int(record["seed"])).top(1), record)
+    if d != 0.0:
+        raise ValueError(
+            f"{path}: seed {record['seed']} no longer plans the recorded grasp (differs by "
+            f"{d:.2e}); the code or a model changed since, so its seeds cannot be extended. "
+            "Re-run the method in full in a new folder (docs/splits.md)"
+        )
+
+
 def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> str:
     """Plans the seeds the task's shard lacks (the naive baseline once), executes each plan's top
     grasp and writes the shard; returns its path.
@@ -102,8 +139,7 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
     recorded seed no longer plans the recorded grasp bit for bit (the code or a model changed:
     extending it would mix two planners, docs/splits.md); the shard is left as is.
     """
-    from .. import plan, sim
-    from ..baselines import top_down
+    from .. import sim
 
     path = Path(out_dir) / f"{task.name}.json"
     records = []
@@ -118,34 +154,11 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
                 f"{plan_params}; use another output folder"
             )
         records = old["records"]
-    method, model = parse_method(task.method)
     view = task.group.view()
-    cam = view.camera_pose[:3, 3]
-
-    def plan_seed(seed: int):
-        if method == "naive":
-            return top_down(view.points, view.table_z)
-        return plan(
-            view.points,
-            method=method,
-            table_z=view.table_z,
-            viewpoint=cam,
-            seed=seed,
-            threads=1,
-            **plan_params,
-            **model,
-        )
-
+    plan_seed = seed_planner(task.method, view, plan_params)
     wanted = seeds_needed(task.method, seeds)
     if records and len(records) < wanted:
-        last = records[-1]
-        d = record_difference(plan_seed(int(last["seed"])).top(1), last)
-        if d != 0.0:
-            raise ValueError(
-                f"{path}: seed {last['seed']} no longer plans the recorded grasp (differs by "
-                f"{d:.2e}); the code or a model changed since, so its seeds cannot be extended. "
-                "Re-run the method in full in a new folder (docs/splits.md)"
-            )
+        check_replans(path, records[-1], plan_seed)
     for seed in range(len(records), wanted):
         t0 = time.perf_counter()
         grasps = plan_seed(seed)
@@ -190,32 +203,6 @@ def record_difference(top, record: dict) -> float:
         float(np.abs(top.quaternions[0] - np.asarray(record["quaternion"])).max()),
         abs(float(top.widths[0]) - float(record["width"])),
     )
-
-
-def source_commit() -> dict:
-    """The git commit of the checkout this package runs from, and whether it has uncommitted
-    changes (``{"commit": None}`` outside a git checkout)."""
-    import subprocess
-
-    root = Path(__file__).resolve().parents[3]
-    try:
-        head = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            check=True,
-            timeout=10,
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "-C", str(root), "status", "--porcelain", "--", "python", "rust", "assets"],
-            capture_output=True,
-            text=True,
-            check=True,
-            timeout=10,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return {"commit": None}
-    return {"commit": head, "dirty": bool(dirty)}
 
 
 def record_invocation(out_dir, argv: list[str]) -> None:
