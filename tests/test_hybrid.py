@@ -129,17 +129,21 @@ def test_learned_methods_flag_collisions_truthfully(method):
         assert key in g.timing_s
 
 
+def seeded_kwargs(view) -> dict:
+    """Keyword arguments of a small, seeded plan on ``view`` (4 particles, 20 iterations)."""
+    return dict(
+        table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], iterations=20, particles=4, seed=3
+    )
+
+
 @needs_model
 def test_the_default_reorders_as_icp_and_the_proposals_by_the_ensemble():
     view = soup_view()
-    kw = dict(
-        table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], iterations=20, particles=4, seed=3
-    )
+    kw = seeded_kwargs(view)
     base = steingrasp.plan(view.points, method="as-icp+proposals", **kw)
     ens = steingrasp.plan(view.points, **kw)
     assert ens.method == "as-icp+proposals+ebm"
-    key = lambda g: sorted(map(tuple, np.round(g.poses.reshape(len(g), -1), 12)))  # noqa: E731
-    assert key(base) == key(ens)  # the same pool (AS-ICP's 28 grasps and the proposals)
+    assert pose_set(base) == pose_set(ens)  # the same pool (AS-ICP's 28 grasps and the proposals)
     assert len(ens) > 7 * 4
     order = steingrasp.plan(view.points, method="as-icp+ebm", **kw)
     assert len(order) == 7 * 4  # AS-ICP's grasps alone
@@ -151,13 +155,10 @@ def test_the_default_reorders_as_icp_and_the_proposals_by_the_ensemble():
 @needs_model
 def test_pool_rank_reorders_as_icp_by_the_ensemble():
     view = soup_view()
-    kw = dict(
-        table_z=view.table_z, viewpoint=view.camera_pose[:3, 3], iterations=20, particles=4, seed=3
-    )
+    kw = seeded_kwargs(view)
     base = steingrasp.plan(view.points, method="as-icp", **kw)
     ens = steingrasp.plan(view.points, method="as-icp+ebm", **kw)
-    key = lambda g: sorted(map(tuple, np.round(g.poses.reshape(len(g), -1), 12)))  # noqa: E731
-    assert key(base) == key(ens)  # the same grasps, another order
+    assert pose_set(base) == pose_set(ens)  # the same grasps, another order
     from steingrasp.methods.models import get_core_model
     from steingrasp.methods.ordering import norm01 as _norm01
     from steingrasp.methods.rerank import POOL_MODELS
