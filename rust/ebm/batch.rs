@@ -38,12 +38,12 @@ impl Ebm {
         let g = self.gripper_points[0].len();
         let enc = &self.gripper;
         let (h, quats) = self.posed_rows(obj, states, pre);
-        let (h, acts) = relu_layers(&enc.layers, h);
-        let (pooled, argmax) = max_pool_rows(&h, m, g);
+        let acts = relu_layers(&enc.layers, h);
+        let (pooled, argmax) = max_pool_rows(last_of(&acts), m, g);
         let ln = enc.layer_norm_rows(&enc.head.forward_rows(&pooled));
         let x = joint_rows(&obj.feature, &ln.pre);
-        let (x, mlp_acts) = relu_layers(&self.mlp, x);
-        let e = self.out.forward_rows(&x);
+        let mlp_acts = relu_layers(&self.mlp, x);
+        let e = self.out.forward_rows(last_of(&mlp_acts));
         if !grad {
             return e.iter().map(|v| (*v, [0.0; 7])).collect();
         }
@@ -51,8 +51,7 @@ impl Ebm {
         let d = relu_layers_backward(&self.mlp, &mlp_acts, d);
         let dz = enc.layer_norm_rows_backward(&ln, &d, obj.feature.len());
         let dpooled = enc.head.backward_rows(&dz);
-        let dh = unpool_rows(&dpooled, &argmax, g);
-        let dh = relu_layers_backward(&enc.layers, &acts, dh);
+        let dh = encoder_backward_rows(&enc.layers, &acts, &dpooled, &argmax, g);
         self.pose_gradients(&e, &dh, &quats, pre)
     }
 
@@ -166,17 +165,25 @@ impl PointEncoder {
     }
 }
 
-/// Rows `x` through `layers`, each followed by a ReLU: the output and each layer's
-/// post-ReLU activations (for [`relu_layers_backward`]).
-fn relu_layers(layers: &[Dense], mut x: DMatrix<f64>) -> (DMatrix<f64>, Vec<DMatrix<f64>>) {
-    let mut acts = Vec::with_capacity(layers.len());
+/// Rows `x` through `layers`, each followed by a ReLU: each layer's post-ReLU activations (the
+/// last is the output; all of them for [`relu_layers_backward`]). `x` is returned alone when
+/// `layers` is empty.
+fn relu_layers(layers: &[Dense], x: DMatrix<f64>) -> Vec<DMatrix<f64>> {
+    let mut acts: Vec<DMatrix<f64>> = Vec::with_capacity(layers.len().max(1));
     for layer in layers {
-        let mut y = layer.forward_rows(&x);
-        y.apply(|v| *v = v.max(0.0));
-        acts.push(y.clone());
-        x = y;
+        let y = layer.forward_rows_relu(acts.last().unwrap_or(&x));
+        acts.push(y);
     }
-    (x, acts)
+    if acts.is_empty() {
+        acts.push(x);
+    }
+    acts
+}
+
+/// The output of [`relu_layers`].
+fn last_of(acts: &[DMatrix<f64>]) -> &DMatrix<f64> {
+    acts.last()
+        .expect("relu_layers returns at least one matrix")
 }
 
 /// Row gradients `d` of the output of [`relu_layers`] back to its input, given its
@@ -187,14 +194,17 @@ fn relu_layers_backward(
     mut d: DMatrix<f64>,
 ) -> DMatrix<f64> {
     for (layer, act) in layers.iter().zip(acts).rev() {
-        d.zip_apply(act, |dv, a| {
-            if a <= 0.0 {
-                *dv = 0.0
-            }
-        });
+        d.zip_apply(act, relu_mask);
         d = layer.backward_rows(&d);
     }
     d
+}
+
+/// The ReLU's backward pass on one gradient `dv` with the activation `a` after the ReLU: a
+/// select, not a branch (the sign pattern is close to random, so a branch mispredicts).
+#[inline]
+fn relu_mask(dv: &mut f64, a: f64) {
+    *dv = if a > 0.0 { *dv } else { 0.0 };
 }
 
 /// Max over each pose's `g` point rows of `h` (`m·g × C`): the pooled features `m × C` and,
@@ -220,17 +230,84 @@ fn max_pool_rows(h: &DMatrix<f64>, m: usize, g: usize) -> (DMatrix<f64>, Vec<usi
     (pooled, argmax)
 }
 
-/// The gradients of the pooled features (`m × C`) sent back to the maximising point rows:
-/// `m·g × C`, zero elsewhere.
-fn unpool_rows(dpooled: &DMatrix<f64>, argmax: &[usize], g: usize) -> DMatrix<f64> {
-    let (m, last) = (dpooled.nrows(), dpooled.ncols());
-    let mut dh = DMatrix::<f64>::zeros(m * g, last);
-    for p in 0..m {
-        for j in 0..last {
-            dh[(p * g + argmax[p * last + j], j)] += dpooled[(p, j)];
+/// The gripper encoder's backward pass: the gradients of the pooled features `dpooled`
+/// (`m × C`) back to the posed gripper points, `m·g × 3`.
+///
+/// The max pool sends each channel's gradient to one point, so the last layer's backward is
+/// done channel by channel on those points alone (at most `C` of the `g·C` entries per pose are
+/// non-zero), and the layers below see only the rows of points that received any gradient;
+/// the other rows' gradients are exactly zero. Same sums as the dense pass, about a third of
+/// its multiply-adds.
+fn encoder_backward_rows(
+    layers: &[Dense],
+    acts: &[DMatrix<f64>],
+    dpooled: &DMatrix<f64>,
+    argmax: &[usize],
+    g: usize,
+) -> DMatrix<f64> {
+    let (m, c) = (dpooled.nrows(), dpooled.ncols());
+    let Some((last, below)) = layers.split_last() else {
+        // No pointwise layer (the loader never builds one): the pooled features are coordinates.
+        let mut dh = DMatrix::<f64>::zeros(m * g, c);
+        for p in 0..m {
+            for j in 0..c {
+                dh[(p * g + argmax[p * c + j], j)] += dpooled[(p, j)];
+            }
+        }
+        return dh;
+    };
+    let (rows, mut d) = last_layer_backward(last, last_of(acts), dpooled, argmax, g);
+    for (layer, act) in below.iter().zip(acts).rev() {
+        let active = act.select_rows(&rows);
+        d.zip_apply(&active, relu_mask);
+        d = layer.backward_rows(&d);
+    }
+    let mut dh = DMatrix::<f64>::zeros(m * g, 3);
+    for (i, &r) in rows.iter().enumerate() {
+        for k in 0..3 {
+            dh[(r, k)] = d[(i, k)];
         }
     }
     dh
+}
+
+/// The last pointwise layer's backward pass on the points that the max pool chose: the rows
+/// (indices into the `m·g` point rows) that receive a gradient, and the gradients of
+/// the layer's input at those rows, `rows × last.inp`. A channel's gradient passes only where
+/// its activation `act` (`m·g × C`) is positive (the ReLU).
+fn last_layer_backward(
+    last: &Dense,
+    act: &DMatrix<f64>,
+    dpooled: &DMatrix<f64>,
+    argmax: &[usize],
+    g: usize,
+) -> (Vec<usize>, DMatrix<f64>) {
+    let (m, c) = (dpooled.nrows(), dpooled.ncols());
+    let mut rows = Vec::new();
+    let mut grads: Vec<f64> = Vec::new(); // row-major, `rows × last.inp`
+    let mut slot = vec![usize::MAX; g];
+    for p in 0..m {
+        slot.fill(usize::MAX);
+        for j in 0..c {
+            let point = argmax[p * c + j];
+            let d = dpooled[(p, j)];
+            if d == 0.0 || act[(p * g + point, j)] <= 0.0 {
+                continue;
+            }
+            if slot[point] == usize::MAX {
+                slot[point] = rows.len();
+                rows.push(p * g + point);
+                grads.resize(rows.len() * last.inp, 0.0);
+            }
+            let at = slot[point] * last.inp;
+            let w = &last.w[j * last.inp..(j + 1) * last.inp];
+            for (gv, wv) in grads[at..at + last.inp].iter_mut().zip(w) {
+                *gv += d * wv;
+            }
+        }
+    }
+    let n = rows.len();
+    (rows, DMatrix::from_row_slice(n, last.inp, &grads))
 }
 
 /// The energy head's input `m × (fo + F)`: the object feature `(fo,)` in every row, then the

@@ -51,6 +51,16 @@ impl Dense {
         y
     }
 
+    /// [`Self::forward_rows`] followed by a ReLU, in one pass over the output.
+    pub(super) fn forward_rows_relu(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut y = x * &self.wtm;
+        for (j, mut col) in y.column_iter_mut().enumerate() {
+            let b = self.b[j];
+            col.apply(|v| *v = (*v + b).max(0.0));
+        }
+        y
+    }
+
     /// Row gradients back through the layer: `dy W`, `r × inp`.
     pub(super) fn backward_rows(&self, dy: &DMatrix<f64>) -> DMatrix<f64> {
         dy * &self.wm
