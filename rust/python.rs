@@ -54,19 +54,32 @@ impl From<CoreError> for PyErr {
     }
 }
 
-/// A dedicated rayon pool of `threads` threads, or `None` for rayon's global pool.
+/// A rayon pool of `threads` threads, or `None` for rayon's global pool. Pools are kept per
+/// thread count for the process's life: building one costs milliseconds (fresh threads, fresh
+/// allocator arenas), as much as an energy call at 32 poses.
 fn thread_pool(threads: Option<i64>) -> PyResult<Option<Arc<rayon::ThreadPool>>> {
-    match threads {
-        None => Ok(None),
-        Some(n) if !(1..=1024).contains(&n) => Err(PyValueError::new_err(format!(
-            "threads must be in 1..=1024, got {n}"
-        ))),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n as usize)
-            .build()
-            .map(|p| Some(Arc::new(p)))
-            .map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} threads: {e}"))),
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let n = match threads {
+        None => return Ok(None),
+        Some(n) if !(1..=1024).contains(&n) => {
+            return Err(PyValueError::new_err(format!(
+                "threads must be in 1..=1024, got {n}"
+            )))
+        }
+        Some(n) => n as usize,
+    };
+    // A poisoned lock only means another thread panicked while holding it; the list is intact.
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, pool)) = pools.iter().find(|(k, _)| *k == n) {
+        return Ok(Some(pool.clone()));
     }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map(Arc::new)
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} threads: {e}")))?;
+    pools.push((n, pool.clone()));
+    Ok(Some(pool))
 }
 
 /// Runs `f` without the GIL, in `pool` when given, turning panics into RuntimeError.
