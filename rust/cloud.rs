@@ -102,6 +102,14 @@ impl ObjectCloud {
     /// bounded by `radius` from the start, so a query far from the cloud ends early.
     #[inline]
     pub fn nearest_within(&self, query_world: &Vec3, radius: f64) -> Option<(Vec3, f64)> {
+        // Exact shortcut: the band grid proves most far queries empty without a tree search.
+        if self
+            .grid
+            .as_ref()
+            .is_some_and(|g| radius <= g.band && g.surely_beyond_band(query_world))
+        {
+            return None;
+        }
         let one = std::num::NonZero::new(1).expect("1 is not zero");
         self.tree
             .nearest_n_within_exclusive::<SquaredEuclidean>(
@@ -144,6 +152,12 @@ pub struct NearestGrid {
     resolution: f64,
     dims: [usize; 3],
     cells: Vec<u32>,
+    /// The band, metres.
+    band: f64,
+    /// Per cell: whether a cloud point may lie within `band` of some point of the cell (its
+    /// centre's nearest point within `band` + half the cell diagonal). A cell without it proves
+    /// that every query in it is farther than `band` from the cloud.
+    maybe_near: Vec<bool>,
 }
 
 /// Most cells a band grid may have (8 bytes each while building).
@@ -167,7 +181,7 @@ impl NearestGrid {
         let (nx, ny, nz) = (dims[0], dims[1], dims[2]);
         // Each z-slab of cells is filled by one task from the points within the band of it.
         let reach = band + resolution;
-        let slabs: Vec<Vec<u32>> = (0..nz)
+        let slabs: Vec<Vec<(u32, bool)>> = (0..nz)
             .into_par_iter()
             .map(|k| {
                 let zc = lo.z + (k as f64 + 0.5) * resolution;
@@ -196,22 +210,30 @@ impl NearestGrid {
                     }
                 }
                 let band2 = band * band;
+                // Every point within `reach` ≥ band + half diagonal of a centre was visited, so
+                // `d2` is exact wherever this bound can hold (the slack absorbs rounding).
+                let near = band + 0.5 * 3f64.sqrt() * resolution;
+                let near2 = near * near * (1.0 + 1e-9) + 1e-15;
                 best.into_iter()
-                    .map(|(d2, i)| if d2 <= band2 { i } else { u32::MAX })
+                    .map(|(d2, i)| (if d2 <= band2 { i } else { u32::MAX }, d2 <= near2))
                     .collect()
             })
             .collect();
+        let (cells, maybe_near) = slabs.into_iter().flatten().unzip();
         Self {
             origin: lo,
             resolution,
             dims,
-            cells: slabs.concat(),
+            cells,
+            band,
+            maybe_near,
         }
     }
 
-    /// The index of the point stored for the cell holding `q`, if any.
+    /// The flat index of the cell holding `q`, or `None` outside the grid (which reaches
+    /// `band` beyond the cloud's bounding box on every side).
     #[inline]
-    pub fn lookup(&self, q: &Vec3) -> Option<usize> {
+    fn cell_of(&self, q: &Vec3) -> Option<usize> {
         let r = (q - self.origin) / self.resolution;
         if r.x < 0.0 || r.y < 0.0 || r.z < 0.0 {
             return None;
@@ -220,7 +242,20 @@ impl NearestGrid {
         if i >= self.dims[0] || j >= self.dims[1] || k >= self.dims[2] {
             return None;
         }
-        let c = self.cells[i + self.dims[0] * (j + self.dims[1] * k)];
+        Some(i + self.dims[0] * (j + self.dims[1] * k))
+    }
+
+    /// Whether `q` is certainly farther than the band from every cloud point: outside the grid,
+    /// or in a cell that no point comes within the band of. `false` does not mean near.
+    #[inline]
+    pub fn surely_beyond_band(&self, q: &Vec3) -> bool {
+        self.cell_of(q).is_none_or(|c| !self.maybe_near[c])
+    }
+
+    /// The index of the point stored for the cell holding `q`, if any.
+    #[inline]
+    pub fn lookup(&self, q: &Vec3) -> Option<usize> {
+        let c = self.cells[self.cell_of(q)?];
         (c != u32::MAX).then_some(c as usize)
     }
 }
@@ -372,6 +407,47 @@ mod tests {
             }
         }
         assert!(checked > 50);
+    }
+
+    #[test]
+    fn nearest_within_is_the_same_with_and_without_the_band_grid() {
+        // The grid's shortcut for far queries must not change a single answer: same point,
+        // same squared distance, bit for bit, for radii up to the band.
+        use rand::{Rng, SeedableRng};
+        let pts: Vec<[f64; 3]> = wavy_points(900)
+            .iter()
+            .map(|p| p.map(|v| 0.08 * v))
+            .collect();
+        let exact = ObjectCloud::new(&pts).unwrap();
+        let fast = ObjectCloud::new(&pts).unwrap().with_band_grid(0.02);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut found, mut skipped) = (0, 0);
+        for _ in 0..20_000 {
+            let q = Vec3::new(
+                rng.random_range(-0.15..0.15),
+                rng.random_range(-0.15..0.15),
+                rng.random_range(-0.1..0.2),
+            );
+            for radius in [0.004, 0.02] {
+                let a = exact.nearest_within(&q, radius);
+                let b = fast.nearest_within(&q, radius);
+                assert_eq!(
+                    a.map(|(p, d)| (p, d.to_bits())),
+                    b.map(|(p, d)| (p, d.to_bits()))
+                );
+                found += a.is_some() as usize;
+            }
+            let g = fast.grid.as_ref().unwrap();
+            if g.surely_beyond_band(&q) {
+                assert!(exact.nearest(&q).1.sqrt() > 0.02);
+                skipped += 1;
+            }
+        }
+        // Both kinds of query occur, so the test exercises the shortcut and the search.
+        assert!(
+            found > 1000 && skipped > 1000,
+            "{found} found, {skipped} skipped"
+        );
     }
 
     #[test]
