@@ -110,6 +110,12 @@ impl ObjectCloud {
         {
             return None;
         }
+        if self.grid.is_some() {
+            // The queries left are mostly near the cloud, where an unbounded search for the
+            // nearest point ends as fast as a bounded one and skips its result collection.
+            let (y, d2) = self.nearest(query_world);
+            return (d2 < radius * radius).then_some((y, d2));
+        }
         let one = std::num::NonZero::new(1).expect("1 is not zero");
         self.tree
             .nearest_n_within_exclusive::<SquaredEuclidean>(
