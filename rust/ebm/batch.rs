@@ -301,9 +301,7 @@ fn last_layer_backward(
             }
             let at = slot[point] * last.inp;
             let w = &last.w[j * last.inp..(j + 1) * last.inp];
-            for (gv, wv) in grads[at..at + last.inp].iter_mut().zip(w) {
-                *gv += d * wv;
-            }
+            accumulate_like_gemm(&mut grads[at..at + last.inp], d, w);
         }
     }
     let n = rows.len();
@@ -324,4 +322,76 @@ fn joint_rows(object: &[f64], pre: &DMatrix<f64>) -> DMatrix<f64> {
         }
     }
     x
+}
+
+/// `acc += d · w`, rounded as the matrix kernel rounds the dense pass: with fused multiply-adds
+/// where the CPU has them (matrixmultiply then picks its FMA kernel, whose sums run over the
+/// inner index in order), else a multiply and an add. Added in ascending channel order, the
+/// sparse backward pass then gives the dense pass's gradients bit for bit, so plans do not
+/// change with it.
+fn accumulate_like_gemm(acc: &mut [f64], d: f64, w: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU was just found to support FMA.
+        unsafe { accumulate_fma(acc, d, w) };
+        return;
+    }
+    for (a, wv) in acc.iter_mut().zip(w) {
+        *a += d * wv;
+    }
+}
+
+/// [`accumulate_like_gemm`] with the FMA instruction (callers check that the CPU has it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn accumulate_fma(acc: &mut [f64], d: f64, w: &[f64]) {
+    for (a, wv) in acc.iter_mut().zip(w) {
+        *a = d.mul_add(*wv, *a);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn sparse_backward_pass_equals_the_dense_one_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut dense = |inp: usize, out: usize| {
+            let w = (0..inp * out)
+                .map(|_| rng.random_range(-0.6..0.6))
+                .collect();
+            let b = (0..out).map(|_| rng.random_range(-0.1..0.1)).collect();
+            Dense::new(inp, out, w, b)
+        };
+        let layers = vec![dense(3, 8), dense(8, 16), dense(16, 24)];
+        let (m, g) = (6, 10);
+        let h = DMatrix::from_fn(m * g, 3, |_, _| rng.random_range(-1.0..1.0));
+        let acts = relu_layers(&layers, h);
+        let (_, argmax) = max_pool_rows(last_of(&acts), m, g);
+        // Some pooled gradients exactly zero, as after a ReLU in the head.
+        let dpooled = DMatrix::from_fn(m, 24, |p, j| {
+            if (p + j) % 5 == 0 {
+                0.0
+            } else {
+                rng.random_range(-1.0..1.0)
+            }
+        });
+        // The dense pass: every point row, zeros where the max pool sends nothing.
+        let mut unpooled = DMatrix::<f64>::zeros(m * g, 24);
+        for p in 0..m {
+            for j in 0..24 {
+                unpooled[(p * g + argmax[p * 24 + j], j)] += dpooled[(p, j)];
+            }
+        }
+        let want = relu_layers_backward(&layers, &acts, unpooled);
+        let got = encoder_backward_rows(&layers, &acts, &dpooled, &argmax, g);
+        assert_eq!(want.shape(), got.shape());
+        for (a, b) in want.iter().zip(got.iter()) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
+        }
+        assert!(got.iter().filter(|v| **v != 0.0).count() > m * 3);
+    }
 }
