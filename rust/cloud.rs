@@ -98,21 +98,19 @@ impl ObjectCloud {
     }
 
     /// The nearest cloud point strictly closer than `radius` to `query_world` and its squared
-    /// distance, or `None`: exact, the same distance as [`Self::nearest`] gives, but a search
-    /// bounded by `radius` from the start, so a query far from the cloud ends early.
+    /// distance, or `None`: exact, the same distance as [`Self::nearest`] gives.
+    ///
+    /// Without a band grid, a kd-tree search bounded by `radius` from the start, so that a
+    /// query far from the cloud ends early. With one, the grid first proves most far queries
+    /// empty (exactly, for `radius` up to its band); the queries left are mostly near the
+    /// cloud, where kiddo's unbounded `nearest_one` ends as fast and skips the bounded
+    /// search's result collection.
     #[inline]
     pub fn nearest_within(&self, query_world: &Vec3, radius: f64) -> Option<(Vec3, f64)> {
-        // Exact shortcut: the band grid proves most far queries empty without a tree search.
-        if self
-            .grid
-            .as_ref()
-            .is_some_and(|g| radius <= g.band && g.surely_beyond_band(query_world))
-        {
-            return None;
-        }
-        if self.grid.is_some() {
-            // The queries left are mostly near the cloud, where an unbounded search for the
-            // nearest point ends as fast as a bounded one and skips its result collection.
+        if let Some(g) = &self.grid {
+            if radius <= g.band && g.surely_beyond_band(query_world) {
+                return None;
+            }
             let (y, d2) = self.nearest(query_world);
             return (d2 < radius * radius).then_some((y, d2));
         }
@@ -418,7 +416,7 @@ mod tests {
     #[test]
     fn nearest_within_is_the_same_with_and_without_the_band_grid() {
         // The grid's shortcut for far queries must not change a single answer: same point,
-        // same squared distance, bit for bit, for radii up to the band.
+        // same squared distance, bit for bit, for radii up to the band and beyond it.
         use rand::{Rng, SeedableRng};
         let pts: Vec<[f64; 3]> = wavy_points(900)
             .iter()
@@ -434,7 +432,7 @@ mod tests {
                 rng.random_range(-0.15..0.15),
                 rng.random_range(-0.1..0.2),
             );
-            for radius in [0.004, 0.02] {
+            for radius in [0.004, 0.02, 0.05] {
                 let a = exact.nearest_within(&q, radius);
                 let b = fast.nearest_within(&q, radius);
                 assert_eq!(
