@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import os
+import stat
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 from steingrasp.assets import example_cloud, example_mesh
+from steingrasp.grasps import GraspSet
 from steingrasp.io import load_cloud
 from steingrasp.views import View
 
@@ -400,3 +403,44 @@ def test_every_option_has_help_with_its_default():
         hidden = any(a.default is v for v in (None, False, argparse.SUPPRESS))
         if a.option_strings and not hidden:
             assert "default" in a.help, a.option_strings
+
+
+FAST = ("--method", "as-icp", "--particles", 4, "--iterations", 10)
+
+
+def test_a_failed_write_is_an_error(tmp_path):
+    out = cli("plan", CLOUD, *FAST, "-o", "/dev/full")
+    assert out.returncode == 1, out.stderr
+    last = out.stderr.splitlines()[-1]  # after the progress bars
+    assert last.startswith("steingrasp: error: ") and "/dev/full" in last
+    assert "No space left on device" in last and "Traceback" not in out.stderr
+    assert "wrote" not in out.stdout
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
+    assert "/dev/full" in assert_one_line_error(cli("plan", CLOUD, *FAST, "-o", "/dev/full", "-q"))
+
+
+def test_a_device_output_stays_a_device():
+    out = cli("plan", CLOUD, *FAST, "-o", "/dev/null", "-q")
+    assert out.returncode in (0, 3), out.stderr
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)  # not replaced by a regular file
+
+
+def test_dash_writes_the_grasp_file_alone_on_stdout():
+    out = cli("plan", CLOUD, *FAST, "-o", "-")
+    assert out.returncode in (0, 3), out.stderr
+    grasps = GraspSet.from_dict(json.loads(out.stdout))  # stdout is the grasp file, nothing else
+    assert len(grasps) == 10
+    assert "wrote the best 10" in out.stderr  # the messages moved to stderr
+    assert_one_line_error(cli("plan", CLOUD, *FAST, "-o", "-", "--json"))
+    other = example_cloud("006_mustard_bottle", "yaw000_h0.70")
+    assert "folder" in assert_one_line_error(cli("plan", CLOUD, other, *FAST, "-o", "-", "-q"))
+
+
+def test_evaluate_dash_writes_the_outcomes_alone_on_stdout(tmp_path):
+    pytest.importorskip("mujoco")
+    plan = cli("plan", CLOUD, *FAST, "--top", 1, "-o", tmp_path / "g.json", "-q")
+    assert plan.returncode in (0, 3), plan.stderr
+    out = cli("evaluate", "--grasps", tmp_path / "g.json", "--scene", CLOUD.parent, "-o", "-")
+    assert out.returncode == 0, out.stderr
+    assert len(json.loads(out.stdout)["outcomes"]) == 1
+    assert "held the object" in out.stderr

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 import pickle
+import stat
+import threading
 
 import numpy as np
 import plyfile
@@ -477,3 +479,77 @@ def test_atomic_write_takes_bytes_text_or_a_writer_and_leaves_nothing_on_failure
         atomic_write(tmp_path / "c.bin", broken)
     assert (tmp_path / "c.bin").read_bytes() == b"old"  # the old file is untouched
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.bin", "b.txt", "c.bin"]
+
+
+# --------------------------------------------------------------------------------------------
+# atomic_write on special files: written in place, never renamed over
+
+
+def test_atomic_write_to_dev_full_raises_naming_it():
+    from steingrasp.io import atomic_write
+
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full here")
+    # /dev/full accepts the bytes into the buffer and refuses them at flush: still an error.
+    with pytest.raises(OSError, match="No space left on device") as info:
+        atomic_write("/dev/full", b"grasps")
+    assert info.value.filename == "/dev/full"
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
+
+
+def test_atomic_write_keeps_a_character_device_a_device():
+    from steingrasp.io import atomic_write
+
+    # As root, a rename over /dev/null would replace the device with a regular file.
+    atomic_write("/dev/null", "nothing")
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    assert not [n for n in os.listdir("/dev") if n.startswith(".null.")]  # no temporary file
+
+
+def test_atomic_write_writes_a_fifo_directly(tmp_path):
+    from steingrasp.io import atomic_write
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    atomic_write(fifo, lambda f: f.write(b"x" * 200_000))  # more than a pipe's buffer
+    reader.join(timeout=10)
+    assert got == [b"x" * 200_000]
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert [p.name for p in tmp_path.iterdir()] == ["pipe"]
+
+
+def test_atomic_write_still_replaces_a_regular_file_atomically(tmp_path):
+    from steingrasp.io import atomic_write
+
+    target = tmp_path / "g.json"
+    target.write_text("old")
+    with open(target, encoding="utf-8") as before:  # a reader holding the old file
+        atomic_write(target, "new")
+        assert before.read() == "old"  # it still sees the whole old file: a rename, not a rewrite
+    assert target.read_text() == "new"
+    link = tmp_path / "link.json"
+    link.symlink_to(target.name)
+    atomic_write(link, "through the link")  # the file it names is replaced, the link kept
+    assert link.is_symlink() and target.read_text() == "through the link"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json", "link.json"]
+
+
+def test_atomic_write_errors_name_the_target_not_the_temporary_file(tmp_path):
+    from steingrasp.io import atomic_write
+
+    target = tmp_path / "no" / "dir" / "g.json"
+    with pytest.raises(FileNotFoundError) as info:
+        atomic_write(target, "x")
+    assert info.value.filename == str(target) and ".tmp" not in str(info.value)
+
+
+def test_is_stdout_follows_the_links_to_descriptor_1(tmp_path):
+    from steingrasp.io.atomic import STDOUT, is_stdout
+
+    if not os.path.exists("/proc/self/fd"):
+        pytest.skip("no /proc here")
+    assert is_stdout(STDOUT) and is_stdout("/dev/fd/1") and is_stdout("/proc/self/fd/1")
+    assert not is_stdout("/dev/stderr") and not is_stdout(tmp_path / "1")

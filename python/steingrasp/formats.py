@@ -183,7 +183,8 @@ def from_posearray(d: dict, gripper: str | None = None) -> GraspSet:
 def save_grasps(grasps: GraspSet, path, fmt: str = "json", frame: str = "hand") -> Path:
     """Writes ``grasps`` to ``path`` in ``fmt`` (:data:`FORMATS`): ``json`` the steingrasp grasp
     file, ``graspnet`` a ``.npy`` GraspGroup array, ``posearray`` a PoseArray-style JSON,
-    ``poses`` a ``.npy`` of ``(n, 4, 4)`` poses in ``frame``."""
+    ``poses`` a ``.npy`` of ``(n, 4, 4)`` poses in ``frame``; written with
+    :func:`steingrasp.io.atomic_write` (a regular file atomically, a device or a pipe directly)."""
     import io
 
     path = Path(path)

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from .codes import EXIT_NO_FREE_GRASP, EXIT_OK
-from .simulate import read_scene
+from .simulate import output_path, read_scene, stdout_kept_for
 
 
 def _camera_input(args: argparse.Namespace):
@@ -53,7 +53,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     clouds = _cloud_files(args.cloud)
     if len(clouds) <= 1:
         args.cloud = clouds[0] if clouds else None
-        return _plan_one(args, args.output)
+        output = output_path(args.output)
+        with stdout_kept_for(output, args.json):
+            return _plan_one(args, output)
     return _plan_batch(args, clouds)
 
 
@@ -81,8 +83,8 @@ def _plan_batch(args: argparse.Namespace, clouds: list[str]) -> int:
     if args.depth or args.camera_pose or args.render or args.json:
         raise ValueError("several clouds take neither --depth, --camera-pose, --render nor --json")
     out = Path("grasps" if args.output == "grasps.json" else args.output)
-    if out.suffix:
-        raise ValueError(f"with several clouds, -o names a folder, got {out}")
+    if out.suffix or args.output == "-":
+        raise ValueError(f"with several clouds, -o names a folder, got {args.output}")
     out.mkdir(parents=True, exist_ok=True)
     ext = "npy" if args.format in ("graspnet", "poses") else "json"
     quiet, codes = args.quiet, {}
@@ -287,7 +289,12 @@ def _add_input_arguments(pl) -> None:
 
 def _add_output_arguments(pl) -> None:
     """The grasp file, its format and frame, and the picture."""
-    pl.add_argument("-o", "--output", default="grasps.json", help="grasp file to write")
+    pl.add_argument(
+        "-o",
+        "--output",
+        default="grasps.json",
+        help="grasp file to write (-: to stdout, every message then on stderr)",
+    )
     pl.add_argument(
         "--format",
         choices=("json", "graspnet", "posearray", "poses"),

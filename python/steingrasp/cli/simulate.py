@@ -4,7 +4,9 @@ evaluator on planned grasps."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import sys
 from pathlib import Path
 
 from .codes import EXIT_OK
@@ -21,6 +23,26 @@ def read_scene(path: Path) -> dict:
         }
     except (OSError, ValueError, KeyError, TypeError, IndexError) as e:
         raise ValueError(f"{path}: not a readable view description ({e})") from e
+
+
+def output_path(spec):
+    """The file ``-o`` names: ``-`` is standard output (steingrasp.io.atomic.STDOUT)."""
+    from ..io.atomic import STDOUT
+
+    return STDOUT if spec == "-" else spec
+
+
+def stdout_kept_for(output, json_flag: bool):
+    """A context in which what is printed goes to stderr while ``output`` is standard output, so
+    that stdout carries the written file alone; ``--json``, which prints on stdout too, is
+    refused there."""
+    from ..io.atomic import is_stdout
+
+    if not output or not is_stdout(output):
+        return contextlib.nullcontext()
+    if json_flag:
+        raise ValueError("the output (-o) and --json would both go to stdout; give -o a file")
+    return contextlib.redirect_stdout(sys.stderr)
 
 
 def _cmd_views(args: argparse.Namespace) -> int:
@@ -43,7 +65,13 @@ def _cmd_views(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
+    output = output_path(args.output)
+    with stdout_kept_for(output, args.json):
+        return _evaluate(args, output)
 
+
+def _evaluate(args: argparse.Namespace, output) -> int:
+    """Evaluates the grasps, prints a table of their outcomes and writes them to ``output``."""
     from .. import sim
     from ..grasps import GraspSet
 
@@ -75,9 +103,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         "scene": str(args.scene),
         "outcomes": [o.to_dict() for o in outcomes],
     }
-    if args.output:
-        atomic_write(args.output, json.dumps(result, indent=2) + "\n")
-        say(f"wrote {args.output}")
+    if output:
+        atomic_write(output, json.dumps(result, indent=2) + "\n")
+        say(f"wrote {output}")
     if args.render:
         from ..sim.render import render_trial
 
@@ -111,7 +139,7 @@ def add_evaluate_parser(sub) -> None:
     ev.add_argument("--scene", required=True, help="view folder (with view.json) or mesh file")
     ev.add_argument("--top", type=int, default=0, help="evaluate only the best N (0: all)")
     ev.add_argument("--workers", type=int, default=1, help="parallel processes")
-    ev.add_argument("-o", "--output", help="write the outcomes as JSON")
+    ev.add_argument("-o", "--output", help="write the outcomes as JSON (-: to stdout)")
     ev.add_argument("--render", metavar="PNG", help="contact sheet of the first grasp's trial")
     ev.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     ev.add_argument("--json", action="store_true", help="print the outcomes as JSON on stdout")

@@ -182,7 +182,9 @@ class GraspSet:
         return cls(**_grasp_set_fields(d))
 
     def save(self, path) -> None:
-        """Write the grasp file (JSON, indent 2) atomically: temp file, then ``os.replace``."""
+        """Write the grasp file (JSON, indent 2) with :func:`steingrasp.io.atomic_write`: a
+        regular file atomically (temp file, then ``os.replace``), a device, a FIFO or
+        ``/dev/stdout`` directly; a failed write raises OSError."""
         text = json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"
         atomic_write(path, text)
 
