@@ -71,8 +71,10 @@ def _cmd_experiment_run(args: argparse.Namespace) -> int:
         groups = groups[: args.limit]
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     tasks = tasks_for(methods, groups, split_of)
-    from ..experiment.run import record_invocation
+    from ..experiment.run import check_run_environment, record_invocation
 
+    # Before anything is written: a run made under another simulator is not extended.
+    check_run_environment(args.out)
     record_invocation(args.out, sys.argv[1:])
     if not args.quiet:
         print(f"{len(tasks)} tasks ({len(methods)} methods x {len(groups)} groups, {seeds} seeds)")

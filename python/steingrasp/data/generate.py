@@ -10,13 +10,13 @@ selects the cluster, a local one is started otherwise).
 from __future__ import annotations
 
 import json
-import platform
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..io import atomic_write
 from ..views import DEFAULT_CAMERA_HEIGHTS, DEFAULT_YAWS_DEG
 from .shards import load_shard, write_shard
 
@@ -93,17 +93,13 @@ def groups_for(objects: dict[str, str | Path]) -> list[Group]:
 
 
 def _versions() -> dict:
-    """Versions of what made a shard."""
+    """Versions of what made a shard: the pinned evaluator stack
+    (:func:`~steingrasp.provenance.stack_versions`) and the MuJoCo that actually ran."""
     import mujoco
 
-    from .. import __version__
+    from ..provenance import stack_versions
 
-    return {
-        "steingrasp": __version__,
-        "mujoco": mujoco.__version__,
-        "numpy": np.__version__,
-        "python": platform.python_version(),
-    }
+    return {**stack_versions(), "mujoco_runtime": mujoco.__version__}
 
 
 def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: int = 0) -> str:
@@ -163,6 +159,31 @@ def generate_group(group: Group, out_dir: str | Path, plan_params: dict, seed: i
     return str(path)
 
 
+def _check_dataset_stack(out: Path) -> None:
+    """ValueError if the dataset folder already holds shards labelled under another
+    evaluator stack (its ``generation.json``, or its first shard when that has none): a
+    dataset's labels must come from one simulator and one protocol."""
+    from ..provenance import stack_differences
+
+    recorded = None
+    try:
+        recorded = json.loads((out / "generation.json").read_text()).get("versions")
+    except (OSError, ValueError):
+        pass
+    shards = sorted(out.glob("*.npz"))
+    if recorded is None and not shards:
+        return
+    if recorded is None:
+        recorded = load_shard(shards[0])["meta"].get("versions")
+    diff = stack_differences(recorded)
+    if diff:
+        raise ValueError(
+            f"{out} holds labels made under another evaluator stack ({'; '.join(diff)}); "
+            "they cannot be extended here. Install the pinned stack (constraints.txt) or "
+            "label into a new folder"
+        )
+
+
 def _is_done(path: Path) -> bool:
     """Whether a finished, readable shard exists at ``path``."""
     if not path.is_file():
@@ -211,11 +232,11 @@ def generate(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     params = dict(plan_params or {})
+    _check_dataset_stack(out)
     todo = [g for g in groups if not _is_done(out / f"{g.name}.npz")]
     skipped = [g.name for g in groups if g not in todo]
-    (out / "generation.json").write_text(
-        json.dumps({"plan_params": params, "seed": seed, "groups": len(groups)}, indent=1)
-    )
+    record = {"plan_params": params, "seed": seed, "groups": len(groups), "versions": _versions()}
+    atomic_write(out / "generation.json", json.dumps(record, indent=1))
     result = run_tasks(
         generate_group,
         todo,

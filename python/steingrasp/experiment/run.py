@@ -19,7 +19,7 @@ import numpy as np
 
 from ..data.generate import Group
 from ..io import atomic_write
-from ..provenance import source_commit
+from ..provenance import source_commit, stack_differences, stack_versions
 
 #: Methods of the experiment: the naive baseline and the planner's methods.
 ALL_METHODS = (
@@ -43,6 +43,8 @@ ALL_METHODS = (
 LEARNED_METHODS = ALL_METHODS[4:]
 #: Shard format.
 FORMAT = "steingrasp.experiment/1"
+#: A run folder's record of the stack it runs under (:func:`check_run_environment`).
+ENVIRONMENT_FILE = "environment.json"
 
 
 @dataclass(frozen=True)
@@ -148,6 +150,7 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
     except ValueError:  # none yet, or unreadable: its seeds are planned again
         old = None
     if old is not None:
+        _refuse_other_stack(path, old.get("versions"))
         if old["plan_params"] != plan_params:
             raise ValueError(
                 f"{path} was made with planner parameters {old['plan_params']}, not "
@@ -189,10 +192,41 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
         "split": task.split,
         "seeds": max(int(seeds), len(records)),
         "plan_params": plan_params,
+        "versions": stack_versions(),
         "records": records,
     }
     atomic_write(path, json.dumps(shard, indent=1))
     return str(path)
+
+
+def _refuse_other_stack(where, recorded: dict | None) -> None:
+    """ValueError if ``recorded`` (a shard's or a run's versions) is not this environment's
+    stack: a run's verdicts are only comparable under one simulator and one protocol."""
+    diff = stack_differences(recorded)
+    if diff:
+        raise ValueError(
+            f"{where} was made under another evaluator stack ({'; '.join(diff)}); its "
+            "verdicts are not comparable with this environment's, so it cannot be extended. "
+            "Install the pinned stack (pip install -c constraints.txt ...) or use a new folder"
+        )
+
+
+def check_run_environment(out_dir) -> None:
+    """Records this environment's stack in a new run folder's ``environment.json``, or
+    ValueError if the folder's recorded stack differs (the run is not extended)."""
+    path = Path(out_dir) / ENVIRONMENT_FILE
+    if path.is_file():
+        try:
+            recorded = json.loads(path.read_text())
+        except ValueError as e:
+            raise ValueError(f"{path}: unreadable ({e}); the run's stack is unknown") from e
+        _refuse_other_stack(path.parent, recorded)
+        return
+    if any(Path(out_dir).glob("shards/*.json")):
+        # A folder made before environments were recorded: its stack is unknown.
+        _refuse_other_stack(path.parent, None)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, json.dumps(stack_versions(), indent=1) + "\n")
 
 
 def record_difference(top, record: dict) -> float:
@@ -218,6 +252,7 @@ def record_invocation(out_dir, argv: list[str]) -> None:
             "argv": list(argv),
             "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             **source_commit(),
+            "versions": stack_versions(),
         }
     )
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -244,6 +279,7 @@ def run_experiment(
 
     check_executor(executor, workers)
     out = Path(out_dir)
+    check_run_environment(out)
     (out / "shards").mkdir(parents=True, exist_ok=True)
     params = dict(plan_params or {})
 
@@ -270,7 +306,9 @@ def run_experiment(
 
 __all__ = [
     "ALL_METHODS",
+    "ENVIRONMENT_FILE",
     "LEARNED_METHODS",
+    "check_run_environment",
     "ExperimentTask",
     "load_task_shard",
     "parse_method",

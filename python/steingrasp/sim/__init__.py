@@ -18,7 +18,15 @@ from .protocol import REASONS, Outcome, TrialParams, run_trial
 from .runner import run_all
 from .scene import build_scene
 
-__all__ = ["REASONS", "Outcome", "TrialParams", "build_scene", "evaluate", "run_trial"]
+__all__ = [
+    "REASONS",
+    "Outcome",
+    "TrialParams",
+    "build_scene",
+    "evaluate",
+    "run_all",
+    "run_trial",
+]
 
 
 def evaluate(scene, grasps, workers: int = 1, progress: bool = False, **params) -> list[Outcome]:

@@ -12,7 +12,15 @@ from ..assets import asset_dir
 from .protocol import MAX_WIDTH, TrialParams
 
 #: Keyword arguments of :func:`~steingrasp.sim.scene.build_scene` that ``evaluate`` accepts.
-SCENE_KEYS = ("density", "friction", "grip_force")
+SCENE_KEYS = (
+    "density",
+    "friction",
+    "grip_force",
+    "timestep",
+    "contact_solref",
+    "contact_solimp",
+    "finger_kv",
+)
 #: Tolerance on ``R^T R = I`` and ``det R = 1`` of a grasp rotation: chosen here.
 ORTHO_TOL = 1e-4
 

@@ -30,9 +30,14 @@ GRIP_FORCE = 70.0
 #: Position gain of the finger servo on the finger tendon, N/m: chosen here so the servo
 #: saturates at the grip force for any closing error above 2 * GRIP_FORCE / KP = 3.5 mm.
 FINGER_KP = 40000.0
-#: Velocity gain of the finger servo, N s/m: chosen here (about critical damping of the
-#: fingers' effective mass with their armature).
-FINGER_KV = 400.0
+#: Velocity gain of the finger servo on the finger tendon, N s/m: chosen here so that the servo
+#: is stable without implicit damping. Each finger (0.015 kg plus 0.1 kg of joint armature)
+#: sees 0.5 * FINGER_KV = 50 N s/m and 0.5 * FINGER_KP = 20 kN/m: damping ratio 0.52, and
+#: c dt / m = 0.87 at the 2 ms step, inside explicit Euler's bound of 2. The earlier 400 N s/m
+#: (3.5 times that bound) held only while MuJoCo integrated the actuator's damping implicitly:
+#: 4.0 and 4.1 did under ``implicitfast``, 4.2.0 does not, and the fingers oscillated by
+#: +-1.2 mm on the approach and closed through thin parts (docs/evaluator.md).
+FINGER_KV = 100.0
 #: Simulation timestep, s: MuJoCo's default, as in the Menagerie Panda models.
 TIMESTEP = 0.002
 #: Weld of the hand to its mocap body: (time constant s, damping ratio); chosen here, the
@@ -45,6 +50,11 @@ WELD_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 TABLE_HALF = (0.5, 0.5, 0.02)
 
 HAND_BODIES = ("hand", "left_finger", "right_finger")
+#: Contact softness of every colliding geom (MuJoCo solref: time constant s, damping ratio;
+#: None keeps MuJoCo's default (0.02, 1)).
+CONTACT_SOLREF: tuple | None = None
+#: Contact impedance of every colliding geom (MuJoCo solimp; None: the default).
+CONTACT_SOLIMP: tuple | None = None
 
 
 @dataclass
@@ -119,6 +129,10 @@ def build_scene(
     density: float | None = None,
     friction: float = FRICTION,
     grip_force: float = GRIP_FORCE,
+    timestep: float = TIMESTEP,
+    contact_solref=CONTACT_SOLREF,
+    contact_solimp=CONTACT_SOLIMP,
+    finger_kv: float = FINGER_KV,
 ) -> tuple[mujoco.MjModel, Handles]:
     """Compiles the scene of one object on a table with a free-floating Franka hand.
 
@@ -138,6 +152,8 @@ def build_scene(
         Sliding friction of every geom (:data:`FRICTION`); MuJoCo takes the max of a pair.
     grip_force : float
         Squeeze force of each finger on the object, N (:data:`GRIP_FORCE`).
+    timestep : float
+        Simulation timestep, s (:data:`TIMESTEP`); a verdict must not depend on it.
 
     Returns
     -------
@@ -151,20 +167,35 @@ def build_scene(
         raise ValueError(f"density must be a positive number of kg/m³, got {density}")
     object_pose = np.asarray(object_pose, dtype=float)
 
-    spec = _new_spec()
+    if not (np.isfinite(timestep) and 0.0 < timestep <= 0.01):
+        raise ValueError(f"timestep must be in (0, 0.01] s, got {timestep}")
+    spec = _new_spec(timestep)
     _add_table(spec, table_z, friction)
     _add_object(spec, mesh_path, object_pose, density, friction)
     _mount_hand(spec, friction)
-    _tune_finger_servo(spec, grip_force)
+    _tune_finger_servo(spec, grip_force, finger_kv)
+    _set_contact_softness(spec, contact_solref, contact_solimp)
     model = spec.compile()
     return model, _handles(model, table_z, object_pose)
 
 
-def _new_spec() -> mujoco.MjSpec:
+def _set_contact_softness(spec: mujoco.MjSpec, solref, solimp) -> None:
+    """The same contact solref and solimp on every colliding geom (so every pair gets them,
+    whatever MuJoCo's mixing rule)."""
+    for g in spec.geoms:
+        if not (g.contype or g.conaffinity):
+            continue
+        if solref is not None:
+            g.solref = list(solref)
+        if solimp is not None:
+            g.solimp = list(solimp)
+
+
+def _new_spec(timestep: float) -> mujoco.MjSpec:
     """The hand's MJCF with the scene's solver options."""
     spec = mujoco.MjSpec.from_file(str(hand_xml()))
     spec.modelname = "steingrasp_lift_and_shake"
-    spec.option.timestep = TIMESTEP
+    spec.option.timestep = timestep
     spec.option.gravity = [0.0, 0.0, -9.81]
     # Elliptic cones with a high impratio reduce slip of held objects (MuJoCo docs,
     # "Computation > Friction cones"); the values are chosen here.
@@ -252,14 +283,14 @@ def _mount_hand(spec: mujoco.MjSpec, friction: float) -> None:
     )
 
 
-def _tune_finger_servo(spec: mujoco.MjSpec, grip_force: float) -> None:
+def _tune_finger_servo(spec: mujoco.MjSpec, grip_force: float, finger_kv: float) -> None:
     """The finger servo: a position servo on the "split" tendon (= each finger's joint
     value); by virtual work a tendon force F gives each finger F / 2, so the force limit is
     2 * grip_force."""
     act = spec.actuators[0]
     act.ctrlrange = [0.0, 0.04]
     act.gainprm[:3] = [FINGER_KP, 0.0, 0.0]
-    act.biasprm[:3] = [0.0, -FINGER_KP, -FINGER_KV]
+    act.biasprm[:3] = [0.0, -FINGER_KP, -finger_kv]
     act.forcerange = [-2.0 * grip_force, 2.0 * grip_force]
 
 
