@@ -133,37 +133,19 @@ def _scene_of(item: dict) -> tuple[str, np.ndarray, float]:
     return mesh, np.asarray(v.object_pose), float(v.table_z)
 
 
-def _nudged(pose: np.ndarray, rng: np.random.Generator, shift: float, deg: float) -> np.ndarray:
-    """The pose moved by ``shift`` m along a random direction and turned by ``deg`` about a
-    random axis through the TCP."""
-    from steingrasp.grasps import default_tcp
-
-    def unit():
-        v = rng.normal(size=3)
-        return v / np.linalg.norm(v)
-
-    axis, angle = unit(), np.deg2rad(deg)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    rot = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
-    out = pose.copy()
-    tcp = pose[:3, :3] @ default_tcp() + pose[:3, 3]
-    out[:3, :3] = rot @ pose[:3, :3]
-    out[:3, 3] = tcp - out[:3, :3] @ default_tcp() + shift * unit()
-    return out
-
-
 def _run_one(job):
     """One item's outcome under the run's settings (worker process)."""
     import mujoco
     from steingrasp.sim import run_all
     from steingrasp.sim.inputs import split_params
+    from steingrasp.sim.perturb import nudged
 
     item, opts = job
     mesh, obj_pose, table_z = _scene_of(item)
     pose = np.asarray(item["pose"], float)
     if opts["nudge"] is not None:
         rng = np.random.default_rng([opts["nudge"], item.get("index", 0), item.get("seed", 0)])
-        pose = _nudged(pose, rng, 1e-4, 0.1)
+        pose = nudged(pose, rng, 1e-4, 0.1)
     kw = dict(opts["params"])
     if opts["timestep"] is not None:
         kw["timestep"] = opts["timestep"]
@@ -226,6 +208,54 @@ def compare(args) -> None:
                 print(f"    {ra} -> {rb}: {c}")
 
 
+def fixture(args) -> None:
+    """Writes the replay fixture of ``tests/test_verdicts.py``: per reason, up to
+    ``--per-reason`` grasps on procedural objects (no CoACD in CI) whose verdict and reason
+    agree in every given run, the quickest first."""
+    items = json.loads(Path(args.sample).read_text())["items"]
+    runs = [json.loads(Path(p).read_text()) for p in args.runs]
+    first = runs[0]["outcomes"]
+    chosen: dict[str, list] = defaultdict(list)
+    order = sorted(range(len(first)), key=lambda i: first[i]["wall"])
+    for i in order:
+        reason = first[i]["reason"]
+        if not items[i]["group"]["object"].startswith("pb_"):
+            continue
+        if any(r["outcomes"][i]["reason"] != reason for r in runs[1:]):
+            continue
+        # Tell the two kinds of miss apart: the fingers met, or only one touched.
+        kind = reason
+        if reason == "missed":
+            kind = "missed_one_finger" if first[i]["finger_gap"] >= 0.002 else "missed_closed"
+        if len(chosen[kind]) < args.per_reason:
+            chosen[kind].append({**items[i], "expected": reason, "kind": kind})
+    out = [it for kind in sorted(chosen) for it in chosen[kind]]
+    meta = {"sample": args.sample, "runs": args.runs, "mujoco": runs[0]["meta"]["mujoco"]}
+    Path(args.out).write_text(json.dumps({"meta": meta, "items": out}, indent=1))
+    print(Counter(it["kind"] for it in out))
+
+
+def picture(args) -> None:
+    """A contact sheet of one item's trial under the installed release (``MUJOCO_GL=egl``)."""
+    import mujoco
+    from steingrasp.sim.render import render_trial
+
+    item = json.loads(Path(args.sample).read_text())["items"][args.index]
+    params = json.loads(args.params) if args.params else {}
+    caption = f"{item['group']['object']}, MuJoCo {mujoco.__version__}, {args.caption}"
+    o = render_trial(
+        _scene_of(item),
+        np.asarray(item["pose"]),
+        item["width"],
+        args.out,
+        distance=0.45,
+        see_through=True,
+        caption=caption,
+        **params,
+    )
+    print(o.reason)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -246,8 +276,20 @@ def main(argv=None) -> None:
     c = sub.add_parser("compare")
     c.add_argument("runs", nargs="+")
     c.add_argument("--tolerance", type=float, default=0.0)
+    f = sub.add_parser("fixture")
+    f.add_argument("sample")
+    f.add_argument("runs", nargs="+")
+    f.add_argument("--per-reason", type=int, default=2)
+    f.add_argument("-o", "--out", required=True)
+    p = sub.add_parser("picture")
+    p.add_argument("sample")
+    p.add_argument("index", type=int)
+    p.add_argument("--params")
+    p.add_argument("--caption", default="")
+    p.add_argument("-o", "--out", required=True)
     args = ap.parse_args(argv)
-    {"sample": sample, "run": run, "compare": compare}[args.cmd](args)
+    cmds = {"sample": sample, "run": run, "compare": compare, "fixture": fixture}
+    {**cmds, "picture": picture}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -37,13 +37,18 @@ def resolve_mesh(mesh: str | Path) -> Path:
 def resolve_scene(scene) -> tuple[Path, np.ndarray, float]:
     """``(mesh path, object pose (4, 4) mesh→world, table_z)`` of a scene.
 
-    ``scene`` is a :class:`~steingrasp.views.View`, a view folder (with ``view.json``), or a
+    ``scene`` is a :class:`~steingrasp.views.View`, a view folder (with ``view.json``), a
     mesh file (then the object rests on the table ``z = 0`` at yaw 0, as in
-    :func:`~steingrasp.views.resting_pose`).
+    :func:`~steingrasp.views.resting_pose`), or a ``(mesh, object pose (4, 4), table_z)``
+    tuple (a dataset shard's scene).
     """
     from ..views import View, load_mesh, resting_pose
 
-    if isinstance(scene, View):
+    if isinstance(scene, tuple):
+        if len(scene) != 3:
+            raise ValueError("a scene tuple is (mesh path, object pose (4, 4), table_z)")
+        mesh, pose, table_z = resolve_mesh(scene[0]), scene[1], float(scene[2])
+    elif isinstance(scene, View):
         pose, table_z, mesh = scene.object_pose, scene.table_z, resolve_mesh(scene.mesh)
     elif isinstance(scene, (str, Path)):
         p = Path(scene)
