@@ -1,7 +1,8 @@
 """How many of the old evaluator's labels flip under the current one, by reason.
 
-The old evaluator (before the grasp-pose penetration check and the 6.8 s shake) labelled
-``data/ycb_train``. This script draws a seeded sample of its groups, runs every grasp of each
+``data/ycb_train`` was labelled before the grasp-pose penetration check and the 6.8 s shake,
+``data/frozen_*`` before the finger servo's fix (protocol lift-and-shake/2, MuJoCo 4.1.0,
+docs/evaluator.md). This script draws a seeded sample of its groups, runs every grasp of each
 through the current protocol (the full trial, not only the changed phases, so flips from the
 MuJoCo version are counted too) and writes ``reports/relabel/`` (``flips.json``, ``README.md``):
 a table of old reason × new reason, and the old positives that the new protocol fails.
@@ -21,8 +22,9 @@ from pathlib import Path
 import numpy as np
 from steingrasp import sim
 from steingrasp.data.shards import load_shards
-from steingrasp.objects import ycb_mesh
+from steingrasp.provenance import stack_versions
 from steingrasp.sim.runner import run_all
+from steingrasp.splits import object_mesh
 from tqdm import tqdm
 
 
@@ -33,7 +35,7 @@ def relabel(shard: dict) -> list[str]:
     obj = shard["meta"]["group"]["object"]
     scene_kw, params = split_params({})
     outcomes = run_all(
-        ycb_mesh(obj),
+        object_mesh(obj),
         shard["object_pose"],
         float(shard["table_z"]),
         scene_kw,
@@ -80,6 +82,8 @@ def main() -> None:
         "table": {a: dict(table[a]) for a in old_reasons},
         "per_group": per_group,
         "mujoco_now": __import__("mujoco").__version__,
+        "versions_now": stack_versions(),
+        "out": str(args.out),
     }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "flips.json").write_text(json.dumps(result, indent=1) + "\n")
@@ -97,8 +101,8 @@ def render(r: dict) -> str:
         f"{r['grasps']} of their grasps run through the current protocol (MuJoCo "
         f"{r['mujoco_now']}; the labels were made with MuJoCo "
         f"{r['per_group'][0]['mujoco_then']}). Rows: the old reason; columns: the new one.",
-        "Made with `python scripts/relabel_old_labels.py --data data/ycb_train --groups "
-        f"{r['groups']} --out reports/relabel`.",
+        f"Made with `python scripts/relabel_old_labels.py --data {r['data']} --groups "
+        f"{r['groups']} --seed {r['seed']} --out {r.get('out', 'reports/relabel')}`.",
         "",
         "| old \\ new | " + " | ".join(new) + " | flipped |",
         "|---|" + "---:|" * (len(new) + 1),
