@@ -2,22 +2,23 @@
 
 from __future__ import annotations
 
+import sys
+import types
+
 import numpy as np
 import pytest
-
-pytest.importorskip("mujoco")
-trimesh = pytest.importorskip("trimesh")
-
-from steingrasp.data import (  # noqa: E402
+import trimesh
+from steingrasp.data import (
     generate,
     groups_for,
     load_shard,
     load_shards,
     merge_shards,
 )
-from steingrasp.data.shards import write_shard  # noqa: E402
-from steingrasp.ebm.pairs import VARIANTS, build_pairs, perturb  # noqa: E402
-from steingrasp.grasps import tq_from_pose  # noqa: E402
+from steingrasp.data.shards import write_shard
+from steingrasp.ebm.pairs import VARIANTS, build_pairs, perturb
+from steingrasp.grasps import tq_from_pose
+from steingrasp.parallel import run_tasks
 
 FAST = {"particles": 2, "iterations": 5}
 
@@ -165,9 +166,88 @@ def test_localized_negatives_stay_near_their_positive():
     assert 9.9 < angle.min() and angle.max() < 40.1
 
 
+class StandInRay(types.ModuleType):
+    """The part of Ray's API that ``steingrasp.parallel`` calls, in this process: a task runs when
+    its result is asked for, and ``wait`` hands back the newest task first (a cluster finishes
+    tasks in any order). It records the calls, to check that a Ray the runner started is shut
+    down and one it found running is not."""
+
+    def __init__(self, initialized: bool = False):
+        super().__init__("ray")
+        self.initialized = initialized
+        self.calls: list[tuple] = []
+
+    def is_initialized(self) -> bool:
+        return self.initialized
+
+    def init(self, **kwargs) -> None:
+        self.initialized = True
+        self.calls.append(("init",))
+
+    def shutdown(self) -> None:
+        self.initialized = False
+        self.calls.append(("shutdown",))
+
+    def remote(self, **options):
+        self.calls.append(("remote", options))
+        return lambda fn: types.SimpleNamespace(remote=lambda *args: _StandInRef(fn, args))
+
+    def wait(self, refs: list, num_returns: int = 1) -> tuple[list, list]:
+        return refs[-num_returns:], refs[:-num_returns]
+
+    def get(self, ref):
+        return ref.fn(*ref.args)
+
+
+class _StandInRef:
+    """A task of :class:`StandInRay`: hashable by identity, as Ray's ObjectRefs are."""
+
+    def __init__(self, fn, args: tuple):
+        self.fn, self.args = fn, args
+
+
+def _square_but_not_two(x: int, offset: int) -> int:
+    if x == 2:
+        raise RuntimeError("two")
+    return x * x + offset
+
+
+def test_the_ray_executor_runs_every_task_and_records_failures(monkeypatch):
+    # Ray itself is not in the test extra (the slow test below runs it); this covers
+    # steingrasp's side of the Ray path in every run.
+    for initialized in (False, True):
+        ray = StandInRay(initialized)
+        monkeypatch.setitem(sys.modules, "ray", ray)
+        result = run_tasks(_square_but_not_two, [1, 2, 3], (10,), executor="ray", progress=False)
+        assert result["done"] == ["1", "3"] and result["failed"] == {"2": "RuntimeError: two"}
+        assert ("remote", {"num_cpus": 1}) in ray.calls
+        # Shut down exactly when this call started it.
+        started = [("init",), ("shutdown",)] if not initialized else []
+        assert [c for c in ray.calls if c[0] != "remote"] == started
+    monkeypatch.setitem(sys.modules, "ray", None)  # an import of ray now fails
+    with pytest.raises(ModuleNotFoundError, match="executor='ray' needs Ray"):
+        run_tasks(_square_but_not_two, [1], (0,), executor="ray", progress=False)
+
+
+def test_generation_on_the_ray_path_writes_the_local_shards(box_groups, tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", StandInRay())
+    result = generate(box_groups, tmp_path / "ray", FAST, executor="ray", progress=False)
+    assert sorted(result["done"]) == sorted(g.name for g in box_groups) and not result["failed"]
+    generate(box_groups, tmp_path / "local", FAST, progress=False)
+    for g in box_groups:
+        a = load_shard(tmp_path / "ray" / f"{g.name}.npz")
+        b = load_shard(tmp_path / "local" / f"{g.name}.npz")
+        assert np.array_equal(a["poses"], b["poses"]) and np.array_equal(a["labels"], b["labels"])
+
+
 @pytest.mark.slow
 def test_ray_executor_gives_the_same_shards_as_the_local_pool(box_groups, tmp_path):
-    ray = pytest.importorskip("ray")
+    """Real Ray: slow (a local Ray cluster takes seconds to start) and needs the ``ray`` extra,
+    which the ``test`` extra leaves out (``pip install -e '.[ray]'``; run with ``-m slow``).
+    Without Ray it fails on the import rather than skipping. The two tests above cover the same
+    code in the default suite with a stand-in Ray."""
+    import ray
+
     ray.init(num_cpus=2, include_dashboard=False, ignore_reinit_error=True)
     try:
         result = generate(box_groups, tmp_path / "ray", FAST, executor="ray", progress=False)

@@ -2,18 +2,16 @@
 
 from __future__ import annotations
 
+import gripper_geometry as geo
 import numpy as np
 import pytest
-
-torch = pytest.importorskip("torch")
-
-import gripper_geometry as geo  # noqa: E402
-import steingrasp  # noqa: E402
-from steingrasp import _core  # noqa: E402
-from steingrasp.assets import asset_dir  # noqa: E402
-from steingrasp.ebm.checkpoint import model_paths  # noqa: E402
-from steingrasp.grippers import load_gripper  # noqa: E402
-from steingrasp.views import View  # noqa: E402
+import steingrasp
+import torch
+from steingrasp import _core
+from steingrasp.assets import asset_dir
+from steingrasp.ebm.checkpoint import model_paths
+from steingrasp.grippers import load_gripper
+from steingrasp.views import View
 
 LEARNED = (
     "ebm",
@@ -34,6 +32,13 @@ needs_model = pytest.mark.skipif(
 
 def soup_view() -> View:
     return View.load(asset_dir() / "objects/005_tomato_soup_can/views/yaw000_h0.70")
+
+
+def soup_side_view() -> View:
+    """The can from the side, low: every learned method ends with several collision-free grasps
+    here (5 or more at 40 iterations), so the checks on them have something to check. From
+    above (:func:`soup_view`) the plain hybrids end with none or one."""
+    return View.load(asset_dir() / "objects/005_tomato_soup_can/views/yaw000_h0.10")
 
 
 def stand_in_run(view: View, iterations: int = 60):
@@ -93,7 +98,7 @@ def test_unknown_method_lists_the_learned_ones():
 @needs_model
 @pytest.mark.parametrize("method", LEARNED)
 def test_learned_methods_flag_collisions_truthfully(method):
-    view = soup_view()
+    view = soup_side_view()
     g = steingrasp.plan(
         view.points,
         method=method,
@@ -103,26 +108,16 @@ def test_learned_methods_flag_collisions_truthfully(method):
     )
     assert g.method == method and g.energies is not None and np.isfinite(g.energies).all()
     free = g[g.collision_free]
-    # The plain hybrids may end with no free particle (the energy pulls into the object); the
-    # methods with AS-ICP's grasps in their pool have free grasps on this view.
-    pooled = (
-        "hybrid-metrics",
-        "hybrid+fallback",
-        "hybrid+cost+fallback",
-        "hybrid+rerank",
-        "hybrid+rerank3",
-        "as-icp+ebm",
-        "as-icp+proposals+ebm",
-    )
-    if method in pooled:
-        assert len(free) >= 1
+    # Several free grasps and some that are not: else the checks below check nothing.
+    assert len(free) >= 3 and not g.collision_free.all(), g.collision_free
     cloud = steingrasp.planning.prepare_cloud(view.points)
-    for i in range(min(3, len(free))):
+    for i in range(3):
         assert geo.penetration(cloud, free.poses[i], free.widths[i]).max() < 1e-3
         assert geo.lowest_z(free.poses[i], free.widths[i]) > view.table_z - 1e-3
     # Collision-free grasps come first (hybrid+rerank*: those its looser gate passes, score > 0)
     # and the scores agree with the order.
     first = g.scores > 0 if method.startswith("hybrid+rerank") else g.collision_free
+    assert first.sum() >= 2
     assert not np.any(np.diff(first.astype(int)) > 0)
     assert np.all(np.diff(g.scores[first]) <= 1e-12)
     for key in ("ebm_load_s", "energy_s", "svgd_s", "total_s"):
@@ -195,7 +190,7 @@ def test_hybrid_is_deterministic():
 
 @needs_model
 def test_collision_free_grasps_are_ordered_by_energy():
-    view = soup_view()
+    view = soup_side_view()
     g = steingrasp.plan(
         view.points,
         method="hybrid",
@@ -204,6 +199,7 @@ def test_collision_free_grasps_are_ordered_by_energy():
         iterations=20,
     )
     free = g[g.collision_free]
+    assert len(free) >= 3  # an order to check (5 on this view)
     assert np.all(np.diff(free.energies) >= 0)  # ERROR_WEIGHT = 0: the energy alone
 
 
@@ -218,10 +214,10 @@ def test_bad_hybrid_weights_are_clear_errors(name, value):
         )
 
 
-@needs_model
-def small_plan(method: str, **extra):
-    """A short plan (4 particles, 10 iterations, seed 2) on the soup-can view."""
-    view = soup_view()
+def small_plan(method: str, view: View | None = None, **extra):
+    """A short plan (4 particles, 10 iterations, seed 2) on ``view``, the soup can from above by
+    default."""
+    view = soup_view() if view is None else view
     return steingrasp.plan(
         view.points,
         method=method,
@@ -313,15 +309,29 @@ def test_rerank_reorders_the_pool_of_hybrid_fallback():
 
 @needs_model
 def test_rerank3_orders_the_same_pool_by_three_models():
-    # Same seed, same particles: the third model changes only the order.
-    three = small_plan("hybrid+rerank3")
-    assert pose_set(three) == pose_set(small_plan("hybrid+rerank"))
-    # Giving hybrid+rerank the same partners reproduces hybrid+rerank3's order exactly.
+    from steingrasp.methods.models import get_core_model
+    from steingrasp.methods.ordering import norm01
     from steingrasp.methods.rerank import RERANK3_MODELS
 
-    same = small_plan("hybrid+rerank", rerank_models=list(RERANK3_MODELS))
-    assert np.array_equal(same.poses, three.poses)
-    assert np.array_equal(same.scores, three.scores)
+    # From the side nothing ends free, so AS-ICP's grasps join: a pool of 32, 8 through the gate.
+    view = soup_side_view()
+    three, two = small_plan("hybrid+rerank3", view), small_plan("hybrid+rerank", view)
+    # Same seed, same particles: the same pool, and the third model changes its order.
+    assert pose_set(three) == pose_set(two) and len(three) > 4
+    assert not np.array_equal(three.poses, two.poses)
+    # The order is the one of the three models' energies, computed here from the models: the
+    # gated grasps (score > 0) first, each part by the weighted mean of the min-max normalised
+    # energies of the plan's model (three.energies) and RERANK3_MODELS.
+    cloud = steingrasp.planning.prepare_cloud(view.points)
+    tq = np.hstack(steingrasp.grasps.tq_from_pose(three.poses))
+    energies = [three.energies]
+    energies += [get_core_model(m)[0].energy(cloud, tq, three.widths) for m, _ in RERANK3_MODELS]
+    weights = [1.0] + [w for _, w in RERANK3_MODELS]
+    mean = sum(w * norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
+    gated = int((three.scores > 0).sum())
+    assert 2 <= gated < len(three)
+    assert np.all(np.diff(mean[:gated]) >= -1e-9) and np.all(np.diff(mean[gated:]) >= -1e-9)
+    np.testing.assert_allclose(three.scores[:gated], 1.0 - mean[:gated], atol=1e-9)
 
 
 def _torch_costs(tq, cloud, tcp, width):

@@ -153,14 +153,16 @@ def test_large_cloud_is_downsampled():
 
 
 def test_one_point_cloud():
-    try:
-        grasps = steingrasp.plan(
-            np.array([[0.0, 0.0, 0.05]]), method="as-icp", particles=2, iterations=5
-        )
-    except ValueError:
-        return
+    # One point is a valid cloud (io.as_cloud requires at least one; zero is the "empty" case of
+    # test_bad_input): the planner returns its 7 preshapes x 2 particles, finite, and every score
+    # is 0, since no grasp holds the 10 points between its pads that a positive score needs.
+    grasps = steingrasp.plan(
+        np.array([[0.0, 0.0, 0.05]]), method="as-icp", particles=2, iterations=5
+    )
     assert isinstance(grasps, GraspSet) and len(grasps) == 14
-    assert np.isfinite(grasps.poses).all()
+    assert grasps.meta["points_used"] == 1 and grasps.meta["table_z"] == 0.05
+    assert np.isfinite(grasps.poses).all() and np.isfinite(grasps.matching_errors).all()
+    assert np.all(grasps.scores == 0.0)
 
 
 def _nan_rows():

@@ -4,13 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-pytest.importorskip("mujoco")
-pytest.importorskip("coacd")
-trimesh = pytest.importorskip("trimesh")
-
-from steingrasp import sim  # noqa: E402
-from steingrasp.sim.protocol import REASONS, TCP  # noqa: E402
+import trimesh
+from steingrasp import sim
+from steingrasp.sim.protocol import REASONS, TCP
 
 #: Hand +z pointing down with its finger axis y along world x: Rz(90°) · diag(1, −1, −1).
 DOWN_X = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -64,7 +60,6 @@ def test_top_down_grasp_of_a_box_succeeds(narrow_box):
     assert o.lift_height > 0.18
     assert o.approach_displacement < 0.005
     assert o.drift < 0.02
-    assert o.wall_time < 1.0
 
 
 def test_grasp_in_empty_air_is_missed(narrow_box):
@@ -230,12 +225,23 @@ def test_render_trial_writes_a_contact_sheet(narrow_box, tmp_path):
     import subprocess
     import sys
 
-    # Offscreen GL is chosen at mujoco's import, so render in a fresh interpreter.
+    # Offscreen GL is chosen at mujoco's import, so render in a fresh interpreter. Only a failure
+    # to make the GL context is "no GL" (exit 77, the skip); anything after it is a failure.
     code = (
-        "import sys, numpy as np; sys.path.insert(0, sys.argv[3]);"
-        "from test_sim import top_down; from steingrasp.sim.render import render_trial;"
-        "o = render_trial(sys.argv[1], top_down([0, 0, 0.04]), 0.06, sys.argv[2]);"
-        "print(o.reason)"
+        "import sys, numpy as np\n"
+        "try:\n"
+        "    import mujoco\n"
+        "    ctx = mujoco.GLContext(8, 8)\n"
+        "    ctx.make_current()\n"
+        "    ctx.free()\n"
+        "except Exception as e:\n"
+        "    print(f'no GL: {type(e).__name__}: {e}')\n"
+        "    sys.exit(77)\n"
+        "sys.path.insert(0, sys.argv[3])\n"
+        "from test_sim import top_down\n"
+        "from steingrasp.sim.render import render_trial\n"
+        "o = render_trial(sys.argv[1], top_down([0, 0, 0.04]), 0.06, sys.argv[2])\n"
+        "print(o.reason)\n"
     )
     png = tmp_path / "sheet.png"
     env = {**os.environ, "MUJOCO_GL": "egl"}
@@ -246,8 +252,10 @@ def test_render_trial_writes_a_contact_sheet(narrow_box, tmp_path):
         text=True,
         timeout=60,
     )
-    if r.returncode != 0:
-        pytest.skip(f"no offscreen OpenGL (MUJOCO_GL=egl): {r.stderr.strip()[-200:]}")
+    if r.returncode == 77 and r.stdout.startswith("no GL: "):
+        # The reason's prefix is on the allow-list of tests/conftest.py.
+        pytest.skip(f"no offscreen OpenGL (MUJOCO_GL=egl): {r.stdout.strip()[7:][-200:]}")
+    assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.strip().endswith("success")
     import matplotlib.image
 

@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import json
+import re
+import types
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-trimesh = pytest.importorskip("trimesh")
-pytest.importorskip("pybullet_data")
-
-from steingrasp import procedural  # noqa: E402
-from steingrasp.objects import load_split  # noqa: E402
-from steingrasp.splits import (  # noqa: E402
+import trimesh
+from steingrasp import procedural
+from steingrasp.objects import load_split
+from steingrasp.splits import (
     EVAL_DROPOUT,
     EVAL_NOISE,
     N_TEST,
@@ -22,6 +21,7 @@ from steingrasp.splits import (  # noqa: E402
     evaluation_groups,
     frozen_split_path,
     load_frozen_split,
+    make_frozen_split,
     training_groups,
 )
 
@@ -218,12 +218,56 @@ def test_split_report_carries_the_runs_notes(tmp_path):
     assert "## Notes on this run\n\nas-icp was re-run in full at commit abc." in text
 
 
+def portable_reason(reason: str | None) -> str | None:
+    """A drop reason with the pybullet_data folder (a broken source mesh is named by its absolute
+    path) replaced by a placeholder: the same on every machine, wherever the package lives."""
+    return None if reason is None else re.sub(r"\(\S*/pybullet_data/", "(<pybullet_data>/", reason)
+
+
+def portable(split: dict) -> dict:
+    """``split`` with :func:`portable_reason` drop reasons."""
+    return {**split, "dropped": {k: portable_reason(v) for k, v in split["dropped"].items()}}
+
+
+def test_the_frozen_split_follows_from_the_recorded_drops(monkeypatch):
+    # make_frozen_split's own rule (which objects each split gets: the seeded shuffle of the kept
+    # procedural objects, YCB's where they were) fed each object's recorded drop decision gives
+    # the committed file. With test_the_drop_decisions_are_reproduced_on_a_sample below, the fast
+    # cover of the slow test_committed_frozen_split_is_what_make_frozen_split_gives.
+    committed = json.loads(frozen_split_path().read_text())
+    recorded = committed["dropped"]
+    monkeypatch.setattr(
+        procedural,
+        "prepare",
+        lambda name: types.SimpleNamespace(name=name, dropped=recorded.get(name)),
+    )
+    assert make_frozen_split() == committed
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "pb_001",  # kept
+        "pb_002",  # kept
+        "pb_110",  # lies flat
+        "pb_167",  # too narrow a footprint
+        "pb_168",  # broken source mesh
+    ],
+)
+def test_the_drop_decisions_are_reproduced_on_a_sample(name):
+    committed = json.loads(frozen_split_path().read_text())
+    expected = committed["dropped"].get(name)
+    kept = any(name in committed[k] for k in ("train", "validation", "test"))
+    assert kept == (expected is None)
+    assert portable_reason(procedural.prepare(name).dropped) == portable_reason(expected)
+
+
 @pytest.mark.slow
 def test_committed_frozen_split_is_what_make_frozen_split_gives():
-    # Prepares all 1000 objects (about 2.5 min): the split file is reproducible from its rule.
-    from steingrasp.splits import make_frozen_split
-
-    assert make_frozen_split() == json.loads(frozen_split_path().read_text())
+    """Prepares all 1000 objects (about 2.5 min), so deselected by default: the split file is
+    reproducible from its rule. The two tests above cover the same code quickly: the rule on the
+    recorded decisions, and the decisions on a sample."""
+    assert portable(make_frozen_split()) == portable(json.loads(frozen_split_path().read_text()))
 
 
 def test_the_demo_prints_the_released_defaults_test_split_rate():

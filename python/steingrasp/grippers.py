@@ -4,7 +4,10 @@ A gripper lives in ``assets/grippers/<name>/gripper.json`` (format ``steingrasp.
 written by ``scripts/build_gripper_assets.py``). Its signed-distance grids ship beside it as
 ``sdf-<hash>.bin`` (:func:`ship_sdf_grids`; the bundled grippers have them); a gripper without
 them gets its grids built by the Rust core on first use and cached under
-:func:`steingrasp.assets.cache_dir`.
+:func:`steingrasp.assets.cache_dir`. Shipped grids are only ever read: a shipped file that cannot
+be read (truncated, corrupt, from a core with another grid layout) is a ``ValueError``, never
+rebuilt over, because in an installed package it is part of the install (the fix is to reinstall,
+or :func:`ship_sdf_grids` in a checkout) and silently rewriting it would hide the damage.
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -48,25 +53,59 @@ def description_path(gripper: str | Path) -> Path:
 def _load(path: str) -> tuple[_core.Gripper, dict]:
     data = Path(path).read_bytes()
     description = json.loads(data)
-    digest = hashlib.sha256(data).hexdigest()[:16]
     # Grids shipped beside the description (keyed by its hash, so a changed description never
     # reads stale ones) spare the first plan their ~1.5 s build; else the user's cache.
-    shipped = Path(path).parent / f"sdf-{digest}.bin"
-    cache = (
-        shipped
-        if shipped.is_file()
-        else (cache_dir() / f"sdf-{description.get('name', 'gripper')}-{digest}.bin")
-    )
+    shipped = _shipped_path(Path(path), data)
+    if shipped.is_file():
+        gripper = _read_shipped(path, shipped)
+        if gripper is None:
+            raise ValueError(
+                f"{shipped}: the shipped SDF grids of {path} cannot be read (truncated, corrupt or "
+                "written by another version of the core); reinstall steingrasp, or in a checkout "
+                "rebuild them with steingrasp.grippers.ship_sdf_grids()"
+            )
+        return gripper, description
+    cache = cache_dir() / f"sdf-{description.get('name', 'gripper')}-{_digest(data)}.bin"
     return _core.Gripper(path, str(cache)), description
+
+
+def _digest(data: bytes) -> str:
+    """The key of a description's grids in their file names: its bytes' hash."""
+    return hashlib.sha256(data).hexdigest()[:16]
+
+
+def _shipped_path(path: Path, data: bytes) -> Path:
+    """Where the grids of the description ``path`` (its bytes ``data``) ship: beside it."""
+    return path.parent / f"sdf-{_digest(data)}.bin"
+
+
+def _read_shipped(path: str, shipped: Path) -> _core.Gripper | None:
+    """The gripper with its grids read from ``shipped``, or None if they cannot be read.
+
+    The core rebuilds a cache it cannot read and writes the new grids back (a temporary file
+    renamed over the cache path). Handing it a link to ``shipped`` in a private folder lets it
+    read the shipped file while any rewrite lands in that folder, so the shipped file is never
+    changed (a copy where links are not allowed). An unreadable file thus costs one discarded
+    build before the error; a readable one, nothing.
+    """
+    with tempfile.TemporaryDirectory(prefix="steingrasp-sdf-") as tmp:
+        view = Path(tmp) / shipped.name
+        try:
+            view.symlink_to(shipped.resolve())
+        except OSError:
+            shutil.copyfile(shipped, view)
+        gripper = _core.Gripper(path, str(view))
+    return gripper if gripper.sdf_from_cache else None
 
 
 def ship_sdf_grids(gripper: str | Path = DEFAULT_GRIPPER) -> Path:
     """Builds the gripper's SDF grids into ``sdf-<hash>.bin`` beside its description (what the
-    package ships for the bundled grippers); returns the file."""
+    package ships for the bundled grippers); returns the file. The one writer of shipped grids:
+    it replaces a file that cannot be read and keeps one that can."""
     path = description_path(gripper).resolve()
-    data = path.read_bytes()
-    shipped = path.parent / f"sdf-{hashlib.sha256(data).hexdigest()[:16]}.bin"
-    if not shipped.is_file():
+    shipped = _shipped_path(path, path.read_bytes())
+    if not shipped.is_file() or _read_shipped(str(path), shipped) is None:
+        shipped.unlink(missing_ok=True)
         _core.Gripper(str(path), str(shipped))
     return shipped
 
