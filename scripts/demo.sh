@@ -2,10 +2,11 @@
 # The main job of the README on bundled examples: plan grasps on a partial view of a YCB mustard
 # bottle, write the grasp file and a picture of the best grasps into out/, lift-and-shake the
 # three best in MuJoCo, and print the test split's success rate beside that one view. Then the
-# same on a hard view (a mug seen from low down), where the top grasps fail.
+# same on a hard view (a mug seen from low down). It installs only the `sim` extra (MuJoCo,
+# CoACD, trimesh): planning needs no torch, the models' energies run in the Rust core.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh sim
 . .venv/bin/activate
 mkdir -p out
 view=assets/objects/006_mustard_bottle/views/yaw000_h0.70
