@@ -58,10 +58,14 @@ def test_a_nudged_grasp_keeps_its_verdict(item):
 
 
 class _OneFingerOff:
-    """A stand-in trial after the close: the fingers stopped 1 cm apart, one off the object."""
+    """A stand-in trial after the close: the fingers stopped 1 cm apart, one off the object
+    for the whole hold."""
 
     def run(self, *args, **kwargs):
         pass
+
+    def hold_watching_fingers(self, *args, **kwargs) -> bool:
+        return self.both_fingers_touch()
 
     def gap(self) -> float:
         return 0.01

@@ -72,7 +72,16 @@ class TrialParams:
         The finger target ramps to 0 over ``close_time``, then holds ``close_hold``:
         chosen here (0.2 s + 0.15 s; not matched to the real hand's closing speed).
     min_gap : float
-        A finger gap below this after closing is ``missed``: chosen here (2 mm).
+        A finger gap below this after closing is ``missed``: 0, fingers closed onto each other
+        (protocol 2 used 2 mm; with MuJoCo's soft contacts the fingers sink a few millimetres
+        into what they squeeze, so on thin parts the gap hovered about 2 mm and the verdict
+        flipped with the release or a 0.1 mm nudge; a closing on nothing fails the contact
+        check anyway).
+    touch_window : float
+        "Both fingers touch the object" (after the close, the lift and the shake) holds if it
+        held at any step of the last ``touch_window`` s of that phase's hold: 0.05 s (25
+        steps at 2 ms), chosen here. Protocol 2 looked at the last step only, where a held
+        object that rocked off one finger's contact for a step failed.
     lift_height, lift_time, lift_hold : float
         Lift 0.2 m (docs/design.md) over ``lift_time`` (0.5 s) and hold (0.1 s): the times
         are chosen here.
@@ -117,7 +126,8 @@ class TrialParams:
     max_table_force: float = 10.0
     close_time: float = 0.2
     close_hold: float = 0.15
-    min_gap: float = 0.002
+    min_gap: float = 0.0
+    touch_window: float = 0.05
     lift_height: float = 0.2
     lift_time: float = 0.5
     lift_hold: float = 0.1
@@ -282,6 +292,23 @@ class _Trial:
                 out.add((min(b1, b2), max(b1, b2)))
         return out
 
+    def hold_watching_fingers(self, duration: float, window: float, pose_at=None) -> bool:
+        """Steps ``duration`` s; whether both fingers touched the object at any step of its
+        last ``window`` s (after the last step only when ``window`` is 0)."""
+        window = min(max(window, 0.0), duration)
+        if duration - window > 0.0:
+            self.run(duration - window, pose_at=pose_at)
+        if window <= 0.0:
+            return self.both_fingers_touch()
+        touched = False
+        n = max(1, int(round(window / self.m.opt.timestep)))
+        for i in range(n):
+            if pose_at is not None:
+                self.set_mocap(pose_at(i / n))
+            mujoco.mj_step(self.m, self.d)
+            touched = touched or self.both_fingers_touch()
+        return touched
+
     def both_fingers_touch(self) -> bool:
         """Whether both fingers touch the object."""
         cs, o = self.contacts(), self.h.object_body
@@ -417,11 +444,11 @@ class _Phases:
         """The fingers close; both must touch the object with a gap left between them."""
         tr, p, q_open = self.tr, self.p, self.q_open
         tr.run(p.close_time, ctrl_at=lambda s: q_open * (1.0 - s))
-        tr.run(p.close_hold)
+        touched = tr.hold_watching_fingers(p.close_hold, p.touch_window)
         self.note("close")
         gap = tr.gap()
         self.measured.update(finger_gap=gap)
-        if gap < p.min_gap or not tr.both_fingers_touch():
+        if gap < p.min_gap or not touched:
             return "missed"
         return None
 
@@ -436,11 +463,12 @@ class _Phases:
         tr, p = self.tr, self.p
         self.com_lifted_from = tr.obj_com()
         tr.run(p.lift_time, pose_at=self._lifted)
-        tr.run(p.lift_hold)
+        top = self._lifted(1.0)
+        touched = tr.hold_watching_fingers(p.lift_hold, p.touch_window, pose_at=lambda s: top)
         self.note("lift")
         rise = float(tr.obj_com()[2] - self.com_lifted_from[2])
         self.measured.update(lift_height=rise)
-        if rise < p.min_lift or not tr.both_fingers_touch():
+        if rise < p.min_lift or not touched:
             return "slipped_on_lift"
         return None
 
@@ -488,10 +516,10 @@ class _Phases:
                     break
             if self._object_hand_distance() > p.drop_distance:
                 break
-        tr.run(p.hold_time, pose_at=lambda s: top)
+        touched = tr.hold_watching_fingers(p.hold_time, p.touch_window, pose_at=lambda s: top)
         self.note("shake")
         drift = float(np.linalg.norm(tr.obj_in_hand() - rel0))
         self.measured.update(object_hand_distance=self._object_hand_distance(), drift=drift)
-        held = tr.both_fingers_touch() and drift <= p.max_drift
+        held = touched and drift <= p.max_drift
         held = held and tr.obj_com()[2] - self.com_lifted_from[2] >= p.min_lift
         return "success" if held else "dropped_on_shake"

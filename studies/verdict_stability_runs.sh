@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The runs of studies/verdict_stability.py behind docs/evaluator.md ("The verdict is a property
+# of the grasp"), in the order they were made. Candidates: c1 = the servo fix alone
+# (finger_kv 100, protocol-2 checks: min_gap 2 mm, contacts at the last step); c2 = c1 with the
+# contact checks over the last 0.05 s and no gap threshold (the defaults of protocol 3);
+# "before" = protocol 2 (finger_kv 400). Validation grasps choose; the test split's recorded
+# top grasps (80 per method of reports/test_v2) measure. Releases other than the installed
+# one come from `pip install --target /tmp/mjX mujoco==X mujoco-core==X mujoco-studio==X`.
+# Resumes: a finished run is skipped.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+. .venv/bin/activate
+R=reports/verdict_stability
+C1='{"finger_kv": 100, "min_gap": 0.002, "touch_window": 0}'
+BEFORE='{"finger_kv": 400, "min_gap": 0.002, "touch_window": 0}'
+r() {
+  local split=$1 name=$2 release=$3
+  shift 3
+  mkdir -p "$R/$split"
+  [ -f "$R/$split/$name.json" ] || PYTHONPATH="/tmp/mj$release" python \
+    studies/verdict_stability.py run "$R/${split}_sample.json" -o "$R/$split/$name.json" "$@"
+}
+# Candidate 1 on validation, then its first measurement on test (94.8 % across releases).
+r validation c1_420 4.2.0 --params "$C1"
+r validation c1_410 4.1.0 --params "$C1"
+r validation c1_420_1ms 4.2.0 --params "$C1" --timestep 0.001
+r validation c1_420_nudge 4.2.0 --params "$C1" --nudge 1
+r test c1_420 4.2.0 --params "$C1"
+r test c1_410 4.1.0 --params "$C1"
+# Candidate 2 (the defaults).
+r validation c2_420 4.2.0
+r validation c2_410 4.1.0
+r test c2_420 4.2.0
+r test c2_410 4.1.0
+r validation c2_420_nudge 4.2.0 --nudge 1
+r test c2_420_nudge 4.2.0 --nudge 1
+r test c2_420_1ms 4.2.0 --timestep 0.001
+r test before_410 4.1.0 --params "$BEFORE"
+r test before_420 4.2.0 --params "$BEFORE"
+r validation c2_420_1ms 4.2.0 --timestep 0.001
+r test before_410_nudge 4.1.0 --params "$BEFORE" --nudge 1
+r test before_410_1ms 4.1.0 --params "$BEFORE" --timestep 0.001
