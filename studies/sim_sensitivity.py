@@ -57,7 +57,10 @@ def main() -> int:
                 flush=True,
             )
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(rows, indent=1))
+    from steingrasp.provenance import stack_versions
+
+    record = {"made_by": f"python studies/sim_sensitivity.py --out {args.out}", "rows": rows}
+    args.out.write_text(json.dumps({**record, "versions": stack_versions()}, indent=1))
     return 0
 
 
