@@ -19,8 +19,9 @@ pytest.importorskip("coacd")
 
 from steingrasp import _core  # noqa: E402
 from steingrasp.assets import asset_dir  # noqa: E402
-from steingrasp.sim.protocol import TCP, _Trial  # noqa: E402
+from steingrasp.sim.protocol import TCP  # noqa: E402
 from steingrasp.sim.scene import build_scene  # noqa: E402
+from steingrasp.sim.state import TrialState  # noqa: E402
 
 BOX = (0.05, 0.12, 0.06)
 
@@ -52,7 +53,7 @@ def near_contact_samples(model, h, gripper, n: int, seed: int = 0):
     """``(mujoco distance, planner distance)`` in metres of random hand poses whose MuJoCo
     distance to the box lies within ±6 mm (negative: penetration depth)."""
     data = mujoco.MjData(model)
-    trial = _Trial(model, data, h)
+    trial = TrialState(model, data, h)
     solid = model.geom_contype.astype(bool) | model.geom_conaffinity.astype(bool)
     hand = [i for i in range(model.ngeom) if trial.hand_geom[i] and solid[i]]
     box = [i for i in range(model.ngeom) if model.geom_bodyid[i] == h.object_body]
@@ -106,6 +107,6 @@ def test_solid_parts_are_the_collision_geoms(scene):
         pytest.skip("the default gripper has one hull per body")
     parts = json.loads((asset_dir() / "grippers" / name / "gripper.json").read_text())
     solid = model.geom_contype.astype(bool) | model.geom_conaffinity.astype(bool)
-    trial = _Trial(model, mujoco.MjData(model), h)
+    trial = TrialState(model, mujoco.MjData(model), h)
     hand = [i for i in range(model.ngeom) if trial.hand_geom[i] and solid[i]]
     assert len(parts["parts"]) == len(hand)
