@@ -164,10 +164,12 @@ def run(args) -> None:
     from tqdm import tqdm
 
     items = json.loads(Path(args.sample).read_text())["items"]
+    items = items[:: args.stride]
     if args.limit:
         items = items[: args.limit]
     params = json.loads(args.params) if args.params else {}
     opts = {"nudge": args.nudge, "timestep": args.timestep, "params": params}
+    opts["stride"] = args.stride
     jobs = [(it, opts) for it in items]
     out_path = Path(args.out)
     with ProcessPoolExecutor(args.workers) as ex:
@@ -190,6 +192,12 @@ def verdicts(run: dict) -> np.ndarray:
 def compare(args) -> None:
     runs = {Path(p).stem: json.loads(Path(p).read_text()) for p in args.runs}
     names = list(runs)
+    strides = {r["meta"].get("stride", 1) for r in runs.values()}
+    if len(strides) > 1:  # a run on every k-th item: compare all runs on those items
+        k = max(strides)
+        for r in runs.values():
+            if r["meta"].get("stride", 1) == 1:
+                r["outcomes"] = r["outcomes"][::k]
     n = min(len(r["outcomes"]) for r in runs.values())
     print(f"{n} grasps")
     for a in names:
@@ -273,6 +281,7 @@ def main(argv=None) -> None:
     r.add_argument("--params", help="JSON of evaluator keyword arguments")
     r.add_argument("--workers", type=int, default=2)
     r.add_argument("--limit", type=int)
+    r.add_argument("--stride", type=int, default=1, help="every STRIDE-th item only")
     c = sub.add_parser("compare")
     c.add_argument("runs", nargs="+")
     c.add_argument("--tolerance", type=float, default=0.0)

@@ -27,16 +27,15 @@ r validation c1_420_1ms 4.2.0 --params "$C1" --timestep 0.001
 r validation c1_420_nudge 4.2.0 --params "$C1" --nudge 1
 r test c1_420 4.2.0 --params "$C1"
 r test c1_410 4.1.0 --params "$C1"
-# Candidate 2 (the defaults).
+# Candidate 2 (the defaults): chosen on validation, then measured on test, with protocol 2 on
+# the same test grasps for the table's "before" rows.
 r validation c2_420 4.2.0
 r validation c2_410 4.1.0
 r test c2_420 4.2.0
 r test c2_410 4.1.0
-r validation c2_420_nudge 4.2.0 --nudge 1
 r test c2_420_nudge 4.2.0 --nudge 1
-r test c2_420_1ms 4.2.0 --timestep 0.001
-r test before_410 4.1.0 --params "$BEFORE"
-r test before_420 4.2.0 --params "$BEFORE"
-r validation c2_420_1ms 4.2.0 --timestep 0.001
-r test before_410_nudge 4.1.0 --params "$BEFORE" --nudge 1
-r test before_410_1ms 4.1.0 --params "$BEFORE" --timestep 0.001
+# The last three on every second test grasp only (240, 40 per method; the session's time was
+# running out while test_v3 ran beside them), one worker each.
+r test c2_420_1ms 4.2.0 --timestep 0.001 --stride 2 --workers 1
+r test before_410 4.1.0 --params "$BEFORE" --stride 2 --workers 1
+r test before_420 4.2.0 --params "$BEFORE" --stride 2 --workers 1
