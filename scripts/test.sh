@@ -13,10 +13,14 @@ fi
 # Lints first: they are quick and fail fast.
 ruff check python tests studies benches scripts
 ruff format --check python tests studies benches scripts
-# --release: clippy then reuses the proc macros and build scripts that setup.sh's release build
-# compiled (the dev profile would build them again, at opt-level 3 through its package."*").
+# The wheel on its own: built, installed into a fresh venv without torch or MuJoCo, it plans.
+# It runs here, while setup.sh's release build is current: maturin build then reuses it. After
+# clippy (whose build scripts run without maturin's PYO3_* variables) or cargo test (which
+# writes its own build of the cdylib, without the python feature, to the same file) it would
+# compile the core again.
+python -m pytest -q -m slow tests/test_wheel.py
+# --release: clippy then reuses the proc macros and build scripts of the release build (the dev
+# profile would build them again, at opt-level 3 through its package."*").
 cargo clippy --release --all-targets --features python --quiet -- -D warnings
 cargo test --release --quiet
 python -m pytest -q --durations=20
-# The wheel on its own: built, installed into a fresh venv without torch or MuJoCo, it plans.
-python -m pytest -q -m slow tests/test_wheel.py
