@@ -2,11 +2,11 @@
 
 ``tests/data/verdict_replay.json`` holds grasps of validation groups (procedural objects, so no
 CoACD runs here) with the verdicts the study ``studies/verdict_stability.py`` recorded for them
-under the pinned stack, one or two per outcome reason (a success, a drop in the shake, a slip
-on the lift, a pushed object, a miss with the fingers closed, the two static checks), chosen
-where MuJoCo 4.1.0 and 4.2.0 agreed (``reports/verdict_stability/validation/c2_*``). No validation grasp ended
-in a miss with one finger off the object (the coupled fingers push it until both touch), so
-that branch of the close is tested on a stand-in trial.
+under the pinned stack, one per outcome reason (a success, a drop in the shake, a slip on the
+lift, a pushed object, a miss with the fingers closed, the two static checks), chosen where
+MuJoCo 4.1.0 and 4.2.0 agreed (``reports/verdict_stability/validation/c2_*``). No validation
+grasp ended in a miss with one finger off the object (the coupled fingers push it until both
+touch), so that branch of the close is tested on a stand-in trial.
 """
 
 from __future__ import annotations
