@@ -1,7 +1,7 @@
 """Print the default method's success rate on the frozen test split, from a split report
 (``steingrasp experiment report``), so that one demo view is never taken for the whole story.
 
-    python scripts/test_split_rate.py reports/test_v2/ten_seeds/split_report.json
+    python scripts/test_split_rate.py reports/test_v3/split_report.json
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def main(argv: list[str]) -> int:
     lo, hi = result["ci"]
     line = (
         f"One view says little. On the frozen test split ({report['objects']} objects nobody "
-        f"tuned on, {report['groups']} views, {report['seeds']} seeds) the default's top grasp "
+        f"tuned on, {report['groups']} views, {report['seeds']} seed{'s' if report['seeds'] != 1 else ''}) the default's top grasp "
         f"held in {result['mean']:.1%} of trials (95 % CI {lo:.1%}–{hi:.1%})"
     )
     if naive:
