@@ -26,9 +26,10 @@ def main(argv: list[str]) -> int:
         print(f"{path}: no test-split result for {DEFAULT_METHOD} ({e})", file=sys.stderr)
         return 1
     lo, hi = result["ci"]
+    seeds = f"{report['seeds']} seed" + ("s" if report["seeds"] != 1 else "")
     line = (
         f"One view says little. On the frozen test split ({report['objects']} objects nobody "
-        f"tuned on, {report['groups']} views, {report['seeds']} seed{'s' if report['seeds'] != 1 else ''}) the default's top grasp "
+        f"tuned on, {report['groups']} views, {seeds}) the default's top grasp "
         f"held in {result['mean']:.1%} of trials (95 % CI {lo:.1%}–{hi:.1%})"
     )
     if naive:
