@@ -121,3 +121,22 @@ def test_a_dataset_labelled_under_another_stack_is_not_extended(tmp_path):
     )
     with pytest.raises(ValueError, match="another evaluator stack"):
         generate([], tmp_path, progress=False)
+
+
+def test_the_sim_extra_pins_what_the_constraints_pin():
+    """`pip install steingrasp[sim]` outside this repository (no constraints file) gets the same
+    evaluator stack as the demo, the tests and CI."""
+    import tomllib
+
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"][
+        "optional-dependencies"
+    ]
+    pins = dict(
+        line.split("#")[0].strip().split("==")
+        for line in (ROOT / "constraints.txt").read_text().splitlines()
+        if line.split("#")[0].strip()
+    )
+    for req in extras["sim"]:
+        name, _, ver = req.partition("==")
+        assert ver, f"the sim extra's {req!r} is not an exact pin"
+        assert pins.get(name) == ver, f"{name}: sim extra {ver}, constraints.txt {pins.get(name)}"
