@@ -271,15 +271,18 @@ def test_committed_frozen_split_is_what_make_frozen_split_gives():
 
 
 def test_the_demo_prints_the_released_defaults_test_split_rate():
-    """scripts/demo.sh prints this beside its one view; the report it reads must exist and
-    hold the default method."""
+    """scripts/demo.sh prints this beside its one view; the report it reads must exist, hold
+    the default method and come from a run under the current evaluator protocol."""
     import subprocess
     import sys
 
+    from steingrasp.provenance import EVALUATOR_PROTOCOL
+
     root = Path(__file__).resolve().parents[1]
     demo = (root / "scripts" / "demo.sh").read_text()
-    report = "reports/test_v2/ten_seeds/split_report.json"
-    assert report in demo
+    (report,) = re.findall(r"reports/\S+/split_report\.json", demo)
+    env = json.loads((root / report).parent.joinpath("environment.json").read_text())
+    assert env["protocol"] == EVALUATOR_PROTOCOL
     script = str(root / "scripts" / "test_split_rate.py")
     out = subprocess.run(
         [sys.executable, script, str(root / report)], capture_output=True, text=True, check=True
