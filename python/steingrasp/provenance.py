@@ -13,8 +13,8 @@ from pathlib import Path
 
 #: The lift-and-shake protocol's version (docs/evaluator.md, "Changes of protocol"): 1 the
 #: first 1 s shake, 2 the grasp-pose penetration check and the 6.8 s shake, 3 a finger servo
-#: that is stable without implicit damping (the verdict no longer depends on the MuJoCo
-#: release).
+#: that is stable without implicit damping and contact checks read over the last 0.05 s of
+#: each hold (the verdict no longer depends on the MuJoCo release).
 EVALUATOR_PROTOCOL = "lift-and-shake/3"
 #: The distributions whose versions decide a verdict or a label; ``constraints.txt`` pins
 #: each exactly.
@@ -78,9 +78,22 @@ def stack_differences(recorded: dict | None, current: dict | None = None) -> lis
     ]
 
 
+def require_same_stack(recorded: dict | None, where, what: str) -> None:
+    """ValueError if ``recorded`` is not this environment's stack (:func:`stack_differences`):
+    ``what`` made under one simulator and protocol is not extended under another."""
+    diff = stack_differences(recorded)
+    if diff:
+        raise ValueError(
+            f"{where} holds {what} made under another evaluator stack ({'; '.join(diff)}); "
+            "they cannot be extended here. Install the pinned stack (constraints.txt) or use "
+            "a new folder"
+        )
+
+
 __all__ = [
     "EVALUATOR_PROTOCOL",
     "PINNED_STACK",
+    "require_same_stack",
     "source_commit",
     "stack_differences",
     "stack_versions",

@@ -163,7 +163,7 @@ def _check_dataset_stack(out: Path) -> None:
     """ValueError if the dataset folder already holds shards labelled under another
     evaluator stack (its ``generation.json``, or its first shard when that has none): a
     dataset's labels must come from one simulator and one protocol."""
-    from ..provenance import stack_differences
+    from ..provenance import require_same_stack
 
     recorded = None
     try:
@@ -175,13 +175,7 @@ def _check_dataset_stack(out: Path) -> None:
         return
     if recorded is None:
         recorded = load_shard(shards[0])["meta"].get("versions")
-    diff = stack_differences(recorded)
-    if diff:
-        raise ValueError(
-            f"{out} holds labels made under another evaluator stack ({'; '.join(diff)}); "
-            "they cannot be extended here. Install the pinned stack (constraints.txt) or "
-            "label into a new folder"
-        )
+    require_same_stack(recorded, out, "labels")
 
 
 def _is_done(path: Path) -> bool:

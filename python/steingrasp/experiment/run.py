@@ -19,7 +19,7 @@ import numpy as np
 
 from ..data.generate import Group
 from ..io import atomic_write
-from ..provenance import source_commit, stack_differences, stack_versions
+from ..provenance import require_same_stack, source_commit, stack_versions
 
 #: Methods of the experiment: the naive baseline and the planner's methods.
 ALL_METHODS = (
@@ -202,13 +202,7 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
 def _refuse_other_stack(where, recorded: dict | None) -> None:
     """ValueError if ``recorded`` (a shard's or a run's versions) is not this environment's
     stack: a run's verdicts are only comparable under one simulator and one protocol."""
-    diff = stack_differences(recorded)
-    if diff:
-        raise ValueError(
-            f"{where} was made under another evaluator stack ({'; '.join(diff)}); its "
-            "verdicts are not comparable with this environment's, so it cannot be extended. "
-            "Install the pinned stack (pip install -c constraints.txt ...) or use a new folder"
-        )
+    require_same_stack(recorded, where, "verdicts")
 
 
 def check_run_environment(out_dir) -> None:
