@@ -241,3 +241,27 @@ def test_a_linkage_table_short_of_the_opening_is_refused(tmp_path):
     with pytest.raises(ValueError, match=short):
         load_hand(folder)
     assert load_hand(RQ).kinematics.width.min() < 0.0  # the shipped table closes past 0
+
+
+def test_the_naive_grasp_is_built_for_the_runs_hand():
+    from steingrasp.baselines import top_down as naive
+    from steingrasp.experiment.run import hand_of
+
+    cloud = np.random.default_rng(1).uniform([-0.02, -0.04, 0.0], [0.02, 0.04, 0.1], (500, 3))
+    franka, robotiq = naive(cloud, 0.0), naive(cloud, 0.0, gripper=RQ)
+    assert franka.widths[0] == pytest.approx(0.08) and robotiq.widths[0] == pytest.approx(0.085)
+    # The same tool-centre point in the world, each hand's own offset from its flange.
+    assert np.allclose(franka.tcp, robotiq.tcp)
+    assert not np.allclose(franka.poses[0, :3, 3], robotiq.poses[0, :3, 3])
+    assert hand_of("naive", {"gripper": RQ}) == RQ and hand_of("naive", {}) is None
+    assert hand_of("as-icp", {"gripper": RQ}) == RQ
+
+
+def test_an_experiment_run_refuses_an_unknown_gripper_before_any_task(tmp_path, capsys):
+    from steingrasp.cli import main
+
+    out = tmp_path / "run"
+    code = main(["experiment", "run", "--objects", "bundled", "--methods", "naive",
+                 "--gripper", "no_such_hand", "-o", str(out), "-q"])  # fmt: skip
+    assert code != 0 and "unknown gripper 'no_such_hand'" in capsys.readouterr().err
+    assert not (out / "shards").exists()

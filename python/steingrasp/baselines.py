@@ -1,8 +1,9 @@
 """Naive grasp baselines to sanity-check the evaluator and the planners against.
 
 ``top_down(cloud)``: the hand points straight down over the cloud's centroid, its fingers closing
-along the cloud's narrower horizontal principal axis, fully open, fingertips 3 cm below the
-cloud's top (but at least 2 cm above the table).
+along the cloud's narrower horizontal principal axis, fully open, the tool-centre point 3 cm
+below the cloud's top (but at least 2 cm above the table). Any gripper: its own tool-centre
+point and maximum opening (``gripper=``).
 """
 
 from __future__ import annotations
@@ -10,10 +11,16 @@ from __future__ import annotations
 import numpy as np
 
 from .grasps import GraspSet, default_tcp
+from .grippers import description_max_width, description_tcp
 from .io import as_cloud
 
+#: The Franka hand's maximum opening, m (its ``gripper.json`` "max_width").
+FRANKA_OPENING = 0.08
 
-def top_down(cloud, table_z: float | None = None, width: float = 0.08) -> GraspSet:
+
+def top_down(
+    cloud, table_z: float | None = None, width: float | None = None, gripper=None
+) -> GraspSet:
     """The naive top-down grasp of a cloud.
 
     Parameters
@@ -22,8 +29,10 @@ def top_down(cloud, table_z: float | None = None, width: float = 0.08) -> GraspS
         Object points, world frame (+z up), metres.
     table_z : float, optional
         Table height; the cloud's lowest point by default.
-    width : float
-        Opening, metres.
+    width : float, optional
+        Opening, metres; the gripper's maximum opening by default (the Franka hand's 0.08).
+    gripper : str or path, optional
+        Gripper name or ``gripper.json`` (default: the Franka hand): its tool-centre point.
 
     Returns
     -------
@@ -42,7 +51,9 @@ def top_down(cloud, table_z: float | None = None, width: float = 0.08) -> GraspS
     tcp = np.array([centroid[0], centroid[1], max(pts[:, 2].max() - 0.03, table + 0.02)])
     pose = np.eye(4)
     pose[:3, :3] = rot
-    tcp_local = default_tcp()
+    tcp_local = default_tcp() if gripper is None else description_tcp(gripper)
+    if width is None:
+        width = FRANKA_OPENING if gripper is None else description_max_width(gripper)
     pose[:3, 3] = tcp - rot @ tcp_local
     return GraspSet(
         poses=pose[None],

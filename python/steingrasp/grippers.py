@@ -126,6 +126,16 @@ def description_tcp(gripper: str | Path = DEFAULT_GRIPPER) -> np.ndarray:
     return np.array(_tcp_of(str(description_path(gripper).resolve())))
 
 
+def description_max_width(gripper: str | Path = DEFAULT_GRIPPER) -> float:
+    """The widest opening, metres (``gripper.json`` "max_width"), read from the description
+    alone; ValueError if it is not a positive number."""
+    path = description_path(gripper)
+    width = json.loads(path.read_text()).get("max_width")
+    if not isinstance(width, (int, float)) or not np.isfinite(width) or width <= 0:
+        raise ValueError(f"{path}: 'max_width' must be a positive number of metres, got {width!r}")
+    return float(width)
+
+
 def load_gripper(gripper: str | Path = DEFAULT_GRIPPER) -> _core.Gripper:
     """The Rust gripper model (preshapes, inner surface, SDF grids); loaded once per process."""
     return _load(str(description_path(gripper).resolve()))[0]

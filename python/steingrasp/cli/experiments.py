@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from .. import _core
+from ..grippers import DEFAULT_GRIPPER, description_path
 from .datasets import OBJECT_SETS, household_members, object_ids, object_meshes
 
 
@@ -76,6 +77,10 @@ def _cmd_experiment_run(args: argparse.Namespace) -> int:
         groups = groups[:: max(1, len(groups) // QUICK["groups"])][: QUICK["groups"]]
         seeds = QUICK["seeds"]
         params = {"iterations": QUICK["iterations"], "particles": QUICK["particles"]}
+    if args.gripper and args.gripper != DEFAULT_GRIPPER:
+        # Only another hand is recorded, so runs of the default hand keep their parameters.
+        description_path(args.gripper)  # an unknown gripper stops here, before any task
+        params["gripper"] = args.gripper
     if args.limit:
         groups = groups[: args.limit]
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -170,6 +175,12 @@ def add_experiment_parser(sub) -> None:
     core = _core.default_params()  # the one source of the planner's defaults
     xr.add_argument("--iterations", type=int, default=core["iterations"])
     xr.add_argument("--particles", type=int, default=core["particles"])
+    xr.add_argument(
+        "--gripper",
+        default=DEFAULT_GRIPPER,
+        help="gripper name or gripper.json: the hand that plans and executes every method's "
+        "grasps, the naive grasp's too",
+    )
     xr.add_argument("--workers", type=int, default=1, help="parallel tasks (local executor)")
     xr.add_argument("--executor", choices=("local", "ray"), default="local")
     xr.add_argument("--limit", type=int, default=0, help="only the first N groups (0: all)")

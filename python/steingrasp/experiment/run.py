@@ -91,7 +91,7 @@ def seed_planner(method_spec: str, view, plan_params: dict):
 
     def plan_seed(seed: int):
         if method == "naive":
-            return top_down(view.points, view.table_z)
+            return top_down(view.points, view.table_z, gripper=plan_params.get("gripper"))
         return plan(
             view.points,
             method=method,
@@ -186,10 +186,12 @@ def run_task(task: ExperimentTask, out_dir, seeds: int, plan_params: dict) -> st
 
 
 def hand_of(method: str, plan_params: dict):
-    """The gripper whose hand executes a method's grasps: the planned gripper (``plan_params``,
-    None for the default), except for the naive baseline, whose top-down grasp is always the
-    default hand's."""
-    return None if method == "naive" else plan_params.get("gripper")
+    """The gripper whose hand executes a method's grasps: the run's gripper (``plan_params``'
+    "gripper", None for the default hand), the naive baseline's too (its top-down grasp is
+    built for that hand: :func:`steingrasp.baselines.top_down`). ``method`` is kept for the
+    callers that name it."""
+    del method
+    return plan_params.get("gripper")
 
 
 def _refuse_other_stack(where, recorded: dict | None) -> None:
