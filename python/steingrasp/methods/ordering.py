@@ -60,9 +60,25 @@ def rerank_gate(result: dict, table_clearance: float = RERANK_TABLE_CLEARANCE) -
     )
 
 
-def by_ensemble(result: dict, energies: list, weights: list, first: np.ndarray) -> dict:
-    """The grasps where ``first`` is true first, then by the weighted mean of the min–max
-    normalised ``energies`` (lowest first); ``energy`` keeps the first model's.
+#: Observed points a grasp's closing region must hold to count as enclosing the object
+#: (:func:`encloses_points`).
+ENCLOSING_MIN_POINTS = 1
+
+
+def encloses_points(result: dict, min_points: int = ENCLOSING_MIN_POINTS) -> np.ndarray:
+    """``(m,)`` bool: the pool's grasps with at least ``min_points`` observed points in the
+    closing region between the pads (the core's ``points_in_grasp``). A grasp of empty air
+    beside a sparsely seen object passes the strict check and can score well; this key puts
+    the grasps that close on something first."""
+    return np.asarray(result["points_in_grasp"]) >= min_points
+
+
+def by_ensemble(
+    result: dict, energies: list, weights: list, first: np.ndarray, second: np.ndarray | None = None
+) -> dict:
+    """The grasps where ``first`` is true first, among them those where ``second`` is (when
+    given), then by the weighted mean of the min–max normalised ``energies`` (lowest first);
+    ``energy`` keeps the first model's.
 
     Parameters
     ----------
@@ -75,10 +91,13 @@ def by_ensemble(result: dict, energies: list, weights: list, first: np.ndarray) 
     first : (m,) bool
         The first sort key: the strict collision flag (``as-icp+ebm``) or
         :func:`rerank_gate` (``hybrid+rerank``).
+    second : (m,) bool, optional
+        The second key (:func:`encloses_points`), or None.
     """
     combined = sum(w * norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
     first = np.asarray(first, bool)
-    order = np.lexsort((combined, ~first))
+    keys = (combined, ~first) if second is None else (combined, ~np.asarray(second, bool), ~first)
+    order = np.lexsort(keys)
     out = {k: np.asarray(v)[order] for k, v in result.items() if k not in ("energy", "score")}
     out["energy"] = np.asarray(energies[0])[order]
     out["score"] = np.where(first[order], 1.0 - combined[order], 0.0)
@@ -91,7 +110,9 @@ __all__ = [
     "RERANK_OCCLUSION_TOLERANCE",
     "RERANK_TABLE_CLEARANCE",
     "by_energy_and_error",
+    "ENCLOSING_MIN_POINTS",
     "by_ensemble",
+    "encloses_points",
     "norm01",
     "rerank_gate",
 ]

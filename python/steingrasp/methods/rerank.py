@@ -14,7 +14,7 @@ import numpy as np
 
 from .as_icp import plan_as_icp, plan_as_icp_proposals
 from .models import get_core_model, model_pairs
-from .ordering import RERANK_TABLE_CLEARANCE, by_ensemble, rerank_gate
+from .ordering import RERANK_TABLE_CLEARANCE, by_ensemble, encloses_points, rerank_gate
 from .request import PlanRequest
 
 #: ``as-icp+ebm``: the ``(model, weight)`` pairs whose normalised energies, averaged, order
@@ -25,6 +25,10 @@ POOL_MODELS = (("frozen_hard_v3", 1.0), ("frozen_hard_v3_s1", 1.0))
 #: ``as-icp+proposals+ebm`` (the default): the same for AS-ICP's grasps and the proposals in one
 #: pool, chosen by the same rule on the same pools (``reports/validation_v3/models``).
 PROPOSAL_POOL_MODELS = (("frozen_hard_v3_s1", 1.0),)
+#: ``as-icp+proposals+ebm``: among the collision-free grasps, those that enclose observed points
+#: (:func:`~steingrasp.methods.ordering.encloses_points`) first (``params["enclosing_first"]``
+#: overrides it); measured on ``reports/household_choice``.
+ENCLOSING_FIRST = False
 #: ``hybrid+rerank``: the model beside the plan's (weight 1) and its weight
 #: (``reports/rerank``, chosen on training objects).
 RERANK_MODEL = "ycb_group"
@@ -37,18 +41,23 @@ RERANK3_MODELS = (("ycb_round3", 1.0), (RERANK_MODEL, RERANK_MODEL_WEIGHT))
 _HYBRID_ONLY = ("energy_weight", "energy_decay", "error_weight")
 
 
-def plan_pool_rank(req: PlanRequest, *, models: tuple = POOL_MODELS, base=plan_as_icp):
+def plan_pool_rank(
+    req: PlanRequest, *, models: tuple = POOL_MODELS, base=plan_as_icp, enclosing: bool = False
+):
     """``as-icp+ebm``: AS-ICP over all preshapes (the pool its training data labels), ordered
     collision-free first, then by the ensemble's normalised energies (:data:`POOL_MODELS`;
     ``model=`` puts one model in their place). The energies come from the Rust core.
 
     ``base`` is the planner whose pool is ordered (:func:`plan_pool_rank_proposals` passes
     AS-ICP's grasps and the heuristic proposals together); it returns ``(result, timing)``.
+    ``enclosing``: among the collision-free grasps, those that enclose observed points first
+    (``params["enclosing_first"]`` overrides it).
     """
     params = dict(req.params)
     if "model" in params:  # ``as-icp+ebm:MODEL``: that model alone
         models = ((params.pop("model"), 1.0),)
     models = model_pairs(params.pop("rerank_models", models))
+    enclosing = bool(params.pop("enclosing_first", enclosing))
     for name in _HYBRID_ONLY:
         params.pop(name, None)
     loaded = [(get_core_model(name), w) for name, w in models]
@@ -57,7 +66,8 @@ def plan_pool_rank(req: PlanRequest, *, models: tuple = POOL_MODELS, base=plan_a
     poses = np.asarray(result["poses"], float)
     widths = np.asarray(result["width"], float)
     energies = [ebm.energy(req.cloud, poses, widths, threads=req.threads) for (ebm, _), _ in loaded]
-    out = by_ensemble(result, energies, [w for _, w in loaded], result["collision_free"])
+    second = encloses_points(result) if enclosing else None
+    out = by_ensemble(result, energies, [w for _, w in loaded], result["collision_free"], second)
     load_s = sum(s for (_, s), _ in loaded)
     return out, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
 
@@ -68,8 +78,9 @@ def plan_pool_rank_proposals(req: PlanRequest, *, models: tuple = PROPOSAL_POOL_
     collision-free by the strict check first, then the models' mean min–max normalised energy
     over the whole pool (:data:`PROPOSAL_POOL_MODELS`). The pool was chosen on labelled
     validation pools (``reports/validation_v2/proposals``), its models on relabelled ones
-    (``reports/validation_v3/models``)."""
-    return plan_pool_rank(req, models=models, base=plan_as_icp_proposals)
+    (``reports/validation_v3/models``). With :data:`ENCLOSING_FIRST`, the collision-free grasps
+    that enclose observed points come first."""
+    return plan_pool_rank(req, models=models, base=plan_as_icp_proposals, enclosing=ENCLOSING_FIRST)
 
 
 def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
