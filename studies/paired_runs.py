@@ -26,8 +26,9 @@ SAME = ("protocol", "mujoco", "mujoco-core", "coacd", "trimesh", "numpy")
 
 
 def run_rates(spec: str, key: str) -> tuple[dict, dict, dict]:
-    """``(rates {group: x}, objects {group: object}, versions)`` of ``RUN:METHOD``."""
-    run, _, method = spec.rpartition(":")
+    """``(rates {group: x}, objects {group: object}, versions)`` of ``RUN:METHOD`` (the run is
+    what comes before the first colon: a method may name a model, ``METHOD:MODEL``)."""
+    run, _, method = spec.partition(":")
     shards, runs = load_run(run)
     if not shards:
         raise SystemExit(f"{run}: no task shards")
