@@ -2,7 +2,8 @@
 ``as-icp+ebm``, and the ensemble step of ``hybrid+rerank`` / ``hybrid+rerank3``.
 
 The constants' choices and their measurements are in ``reports/validation_v3/models``
-(``POOL_MODELS``, ``PROPOSAL_POOL_MODELS``), ``reports/rerank`` and ``docs/history.md``
+(``POOL_MODELS``), ``reports/household_choice`` (``PROPOSAL_POOL_MODELS``,
+``ENCLOSING_FIRST``), ``reports/rerank`` and ``docs/history.md``
 (``RERANK_*``).
 """
 
@@ -23,11 +24,15 @@ from .request import PlanRequest
 #: protocol-3 labels (``reports/validation_v3/models``; before: ``frozen_hard`` + ``ycb_round2``).
 POOL_MODELS = (("frozen_hard_v3", 1.0), ("frozen_hard_v3_s1", 1.0))
 #: ``as-icp+proposals+ebm`` (the default): the same for AS-ICP's grasps and the proposals in one
-#: pool, chosen by the same rule on the same pools (``reports/validation_v3/models``).
-PROPOSAL_POOL_MODELS = (("frozen_hard_v3_s1", 1.0),)
+#: pool. Chosen on the household split's validation categories and the frozen validation pools
+#: by a rule fixed before scoring (``reports/household_choice``): a model trained on the frozen
+#: training data, the household training categories and their labelled proposals (before:
+#: ``frozen_hard_v3_s1``, ``reports/validation_v3/models``).
+PROPOSAL_POOL_MODELS = (("household_props_hard_v3_s1", 1.0),)
 #: ``as-icp+proposals+ebm``: among the collision-free grasps, those that enclose observed points
 #: (:func:`~steingrasp.methods.ordering.encloses_points`) first (``params["enclosing_first"]``
-#: overrides it); measured on ``reports/household_choice``.
+#: overrides it). Off: on the household validation run it gained +3.2 points (-0.2..+6.8), short
+#: of its rule (``reports/household_choice``).
 ENCLOSING_FIRST = False
 #: ``hybrid+rerank``: the model beside the plan's (weight 1) and its weight
 #: (``reports/rerank``, chosen on training objects).
@@ -77,9 +82,9 @@ def plan_pool_rank_proposals(req: PlanRequest, *, models: tuple = PROPOSAL_POOL_
     (:mod:`steingrasp.proposals`, about 60 per view) in one pool, in ``as-icp+ebm``'s order:
     collision-free by the strict check first, then the models' mean min–max normalised energy
     over the whole pool (:data:`PROPOSAL_POOL_MODELS`). The pool was chosen on labelled
-    validation pools (``reports/validation_v2/proposals``), its models on relabelled ones
-    (``reports/validation_v3/models``). With :data:`ENCLOSING_FIRST`, the collision-free grasps
-    that enclose observed points come first."""
+    validation pools (``reports/validation_v2/proposals``), its model on household and frozen
+    validation sets (``reports/household_choice``). With :data:`ENCLOSING_FIRST`, the
+    collision-free grasps that enclose observed points come first."""
     return plan_pool_rank(req, models=models, base=plan_as_icp_proposals, enclosing=ENCLOSING_FIRST)
 
 
