@@ -367,3 +367,32 @@ def test_cost_gradients_match_autograd():
     reference = _torch_costs(tq, cloud, tcp, 0.08)
     assert np.abs(reference).max() > 1e-3  # the test point is not a flat spot
     np.testing.assert_allclose(ours, reference, rtol=1e-9, atol=1e-12)
+
+
+def test_the_enclosing_key_puts_grasps_that_close_on_points_first_among_the_free_ones():
+    from steingrasp.methods.ordering import by_ensemble, encloses_points
+
+    result = {
+        "index": np.arange(4),
+        "collision_free": np.array([True, True, False, True]),
+        "points_in_grasp": np.array([0, 5, 9, 1]),
+    }
+    energies = [np.array([0.0, 1.0, -1.0, 2.0])]  # the empty grasp 0 has the best energy
+    plain = by_ensemble(result, energies, [1.0], result["collision_free"])
+    assert list(plain["index"]) == [0, 1, 3, 2]
+    keyed = by_ensemble(result, energies, [1.0], result["collision_free"], encloses_points(result))
+    assert list(keyed["index"]) == [1, 3, 0, 2]  # free and enclosing, free, then in collision
+    assert list(encloses_points(result, min_points=6)) == [False, False, True, False]
+
+
+def test_the_default_takes_the_enclosing_key_as_a_parameter():
+    import steingrasp
+    from steingrasp.methods.rerank import ENCLOSING_FIRST
+
+    cloud = np.random.default_rng(3).uniform([-0.02, -0.03, 0.0], [0.02, 0.03, 0.08], (300, 3))
+    kw = {"particles": 2, "iterations": 2, "seed": 0, "threads": 1}
+    default = steingrasp.plan(cloud, **kw)
+    same = steingrasp.plan(cloud, enclosing_first=ENCLOSING_FIRST, **kw)
+    keyed = steingrasp.plan(cloud, enclosing_first=not ENCLOSING_FIRST, **kw)
+    assert np.array_equal(default.poses, same.poses)
+    assert len(keyed) == len(default)
