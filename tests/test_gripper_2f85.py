@@ -250,6 +250,7 @@ def test_the_naive_grasp_is_built_for_the_runs_hand():
     cloud = np.random.default_rng(1).uniform([-0.02, -0.04, 0.0], [0.02, 0.04, 0.1], (500, 3))
     franka, robotiq = naive(cloud, 0.0), naive(cloud, 0.0, gripper=RQ)
     assert franka.widths[0] == pytest.approx(0.08) and robotiq.widths[0] == pytest.approx(0.085)
+    assert franka.gripper == "franka_panda" and robotiq.gripper == RQ  # evaluate checks it
     # The same tool-centre point in the world, each hand's own offset from its flange.
     assert np.allclose(franka.tcp, robotiq.tcp)
     assert not np.allclose(franka.poses[0, :3, 3], robotiq.poses[0, :3, 3])

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .grasps import GraspSet, default_tcp
-from .grippers import description_max_width, description_tcp
+from .grippers import DEFAULT_GRIPPER, description_max_width, description_name, description_tcp
 from .io import as_cloud
 
 #: The Franka hand's maximum opening, m (its ``gripper.json`` "max_width").
@@ -64,4 +64,5 @@ def top_down(
         energies=None,
         method="top-down",
         tcp_local=tcp_local,
+        gripper=DEFAULT_GRIPPER if gripper is None else description_name(gripper),
     )

@@ -126,6 +126,16 @@ def description_tcp(gripper: str | Path = DEFAULT_GRIPPER) -> np.ndarray:
     return np.array(_tcp_of(str(description_path(gripper).resolve())))
 
 
+def description_name(gripper: str | Path = DEFAULT_GRIPPER) -> str:
+    """The gripper's name (``gripper.json`` "name"), read from the description alone: what a
+    grasp file records as the gripper its grasps were planned for."""
+    path = description_path(gripper)
+    name = json.loads(path.read_text()).get("name")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"{path}: 'name' must be a non-empty string, got {name!r}")
+    return name
+
+
 def description_max_width(gripper: str | Path = DEFAULT_GRIPPER) -> float:
     """The widest opening, metres (``gripper.json`` "max_width"), read from the description
     alone; ValueError if it is not a positive number."""
