@@ -11,11 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from .grasps import GraspSet, default_tcp
-from .grippers import DEFAULT_GRIPPER, description_max_width, description_name, description_tcp
+from .grippers import DEFAULT_GRIPPER, description_max_width, description_name
 from .io import as_cloud
-
-#: The Franka hand's maximum opening, m (its ``gripper.json`` "max_width").
-FRANKA_OPENING = 0.08
 
 
 def top_down(
@@ -51,9 +48,10 @@ def top_down(
     tcp = np.array([centroid[0], centroid[1], max(pts[:, 2].max() - 0.03, table + 0.02)])
     pose = np.eye(4)
     pose[:3, :3] = rot
-    tcp_local = default_tcp() if gripper is None else description_tcp(gripper)
+    hand = DEFAULT_GRIPPER if gripper is None else gripper
+    tcp_local = default_tcp(hand)
     if width is None:
-        width = FRANKA_OPENING if gripper is None else description_max_width(gripper)
+        width = description_max_width(hand)
     pose[:3, 3] = tcp - rot @ tcp_local
     return GraspSet(
         poses=pose[None],
@@ -64,5 +62,5 @@ def top_down(
         energies=None,
         method="top-down",
         tcp_local=tcp_local,
-        gripper=DEFAULT_GRIPPER if gripper is None else description_name(gripper),
+        gripper=description_name(hand),
     )

@@ -126,24 +126,31 @@ def description_tcp(gripper: str | Path = DEFAULT_GRIPPER) -> np.ndarray:
     return np.array(_tcp_of(str(description_path(gripper).resolve())))
 
 
-def description_name(gripper: str | Path = DEFAULT_GRIPPER) -> str:
-    """The gripper's name (``gripper.json`` "name"), read from the description alone: what a
-    grasp file records as the gripper its grasps were planned for."""
+def _description_value(gripper, key: str, valid, what: str):
+    """``gripper.json``'s ``key``, read from the description alone; ValueError naming the file
+    unless ``valid(value)``."""
     path = description_path(gripper)
-    name = json.loads(path.read_text()).get("name")
-    if not isinstance(name, str) or not name:
-        raise ValueError(f"{path}: 'name' must be a non-empty string, got {name!r}")
-    return name
+    value = json.loads(path.read_text()).get(key)
+    if not valid(value):
+        raise ValueError(f"{path}: {key!r} must be {what}, got {value!r}")
+    return value
+
+
+def description_name(gripper: str | Path = DEFAULT_GRIPPER) -> str:
+    """The gripper's name (``gripper.json`` "name"): what a grasp file records as the gripper
+    its grasps were planned for."""
+    return _description_value(
+        gripper, "name", lambda v: isinstance(v, str) and bool(v), "a non-empty string"
+    )
 
 
 def description_max_width(gripper: str | Path = DEFAULT_GRIPPER) -> float:
-    """The widest opening, metres (``gripper.json`` "max_width"), read from the description
-    alone; ValueError if it is not a positive number."""
-    path = description_path(gripper)
-    width = json.loads(path.read_text()).get("max_width")
-    if not isinstance(width, (int, float)) or not np.isfinite(width) or width <= 0:
-        raise ValueError(f"{path}: 'max_width' must be a positive number of metres, got {width!r}")
-    return float(width)
+    """The widest opening, metres (``gripper.json`` "max_width")."""
+
+    def positive(v) -> bool:
+        return isinstance(v, (int, float)) and bool(np.isfinite(v)) and v > 0
+
+    return float(_description_value(gripper, "max_width", positive, "a positive number of metres"))
 
 
 def load_gripper(gripper: str | Path = DEFAULT_GRIPPER) -> _core.Gripper:
