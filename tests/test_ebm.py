@@ -11,7 +11,8 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("safetensors")
 
 from steingrasp.ebm import load_model, save_model  # noqa: E402
-from steingrasp.ebm.model import EnergyModel, GraspEBM, gripper_local_points  # noqa: E402
+from steingrasp.ebm.files import gripper_local_points  # noqa: E402
+from steingrasp.ebm.model import EnergyModel, GraspEBM  # noqa: E402
 from steingrasp.ebm.train import TrainConfig, auroc, evaluate_groups, train  # noqa: E402
 from steingrasp.grippers import load_gripper  # noqa: E402
 from test_data import synthetic_shard  # noqa: E402

@@ -66,6 +66,15 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_retarget(args: argparse.Namespace) -> int:
+    from ..ebm.retarget import retarget_model
+    from ..grippers import load_gripper
+
+    path = retarget_model(args.model, load_gripper(args.gripper), args.output)
+    print(f"wrote {path} ({args.model}'s weights, {args.gripper}'s point sets)")
+    return 0
+
+
 def _cmd_landscape(args: argparse.Namespace) -> int:
     from ..ebm import DEFAULT_MODEL, load_model
     from ..ebm.landscape import render_landscape
@@ -131,3 +140,10 @@ def add_ebm_parser(sub) -> None:
     ls.add_argument("--model", default=None, help="bundled model name or .safetensors")
     ls.add_argument("--resolution", type=int, default=41)
     ls.set_defaults(func=_cmd_landscape)
+    rt = esub.add_parser(
+        "retarget", help="a copy of a model that scores another gripper's grasps (its points)"
+    )
+    rt.add_argument("model", help="bundled model name or .safetensors")
+    rt.add_argument("--gripper", required=True, help="gripper name or gripper.json")
+    rt.add_argument("-o", "--output", required=True, help="the copy, .safetensors")
+    rt.set_defaults(func=_cmd_retarget)

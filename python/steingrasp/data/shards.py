@@ -114,14 +114,23 @@ def summarise_shards(shards: list[dict]) -> dict:
 GRASP_ARRAYS = ("poses", "widths", "matching_errors", "collision_free", "labels", "reasons")
 
 
+def shard_gripper(shard: dict) -> str:
+    """The gripper a shard's grasps were planned for and labelled with (its ``plan_params``'
+    ``gripper``: a name or a ``gripper.json`` path); the Franka hand when it names none."""
+    from ..grippers import DEFAULT_GRIPPER
+
+    return str((shard["meta"].get("plan_params") or {}).get("gripper") or DEFAULT_GRIPPER)
+
+
 def merge_shards(shards: list[dict]) -> list[dict]:
     """Shards of the same group (object and view) merged into one, in first-seen order.
 
     The data loop labels a second planner's grasps on the same views; merging puts both rounds'
     grasps into one group, so its positives are contrasted with the negatives of both. The first
     shard's cloud and poses of object and camera are kept (the clouds of one view are the same);
-    ``meta["merged"]`` counts the shards. ValueError if two shards of one group disagree on the
-    object pose.
+    ``meta["merged"]`` counts the shards. Shards of another gripper (:func:`shard_gripper`) are
+    another group: their grasps mean something else. ValueError if two shards of one group
+    disagree on the object pose.
     """
     merged: dict[tuple, dict] = {}
     for shard in shards:
@@ -131,6 +140,7 @@ def merge_shards(shards: list[dict]) -> list[dict]:
             round(float(g["yaw_deg"]), 3),
             round(float(g["camera_height"]), 3),
             g.get("label", ""),
+            shard_gripper(shard),
         )
         if key not in merged:
             merged[key] = {**shard, "meta": {**shard["meta"], "merged": 1}}

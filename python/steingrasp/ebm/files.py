@@ -108,6 +108,22 @@ def object_subset(cloud, count: int = OBJECT_POINTS, seed: int = 0):
     return np.asarray(cloud, dtype=np.float32)[idx]
 
 
+def gripper_local_points(gripper, count: int = GRIPPER_POINTS, seed: int = 0):
+    """``(P, count, 3)`` hand-frame points per preshape: half from the pads' inner surface, half
+    from the hull, a fixed seeded subset (the same for every call)."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(len(gripper.widths)):
+        inner = np.asarray(gripper.inner_surface(k))
+        hull = np.asarray(gripper.hull_vertices(k))
+        a = inner[rng.choice(len(inner), count // 2, replace=len(inner) < count // 2)]
+        b = hull[rng.choice(len(hull), count - count // 2, replace=len(hull) < count - count // 2)]
+        out.append(np.concatenate([a, b]))
+    return np.stack(out)
+
+
 __all__ = [
     "DEFAULT_MODEL",
     "FEATURE",
@@ -117,6 +133,7 @@ __all__ = [
     "check_weights_path",
     "checked_cloud",
     "checked_poses",
+    "gripper_local_points",
     "nearest_preshape",
     "model_paths",
     "object_subset",

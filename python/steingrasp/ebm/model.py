@@ -13,7 +13,6 @@ from torch import nn
 
 from .files import (
     FEATURE,
-    GRIPPER_POINTS,
     OBJECT_POINTS,
     checked_cloud,
     checked_poses,
@@ -80,20 +79,6 @@ def quat_to_matrix(q: torch.Tensor) -> torch.Tensor:
         ],
         dim=1,
     ).reshape(-1, 3, 3)
-
-
-def gripper_local_points(gripper, count: int = GRIPPER_POINTS, seed: int = 0) -> np.ndarray:
-    """``(P, count, 3)`` hand-frame points per preshape: half from the pads' inner surface, half
-    from the hull, a fixed seeded subset (the same for every call)."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for k in range(len(gripper.widths)):
-        inner = np.asarray(gripper.inner_surface(k))
-        hull = np.asarray(gripper.hull_vertices(k))
-        a = inner[rng.choice(len(inner), count // 2, replace=len(inner) < count // 2)]
-        b = hull[rng.choice(len(hull), count - count // 2, replace=len(hull) < count - count // 2)]
-        out.append(np.concatenate([a, b]))
-    return np.stack(out)
 
 
 class GraspEBM:

@@ -17,8 +17,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ..data.shards import shard_gripper
 from ..grasps import tq_from_pose
-from .model import EnergyModel, GraspEBM, gripper_local_points, object_subset, quat_to_matrix
+from .files import gripper_local_points
+from .model import EnergyModel, GraspEBM, object_subset, quat_to_matrix
 from .pairs import build_pairs, group_name, is_validation_group
 
 
@@ -129,12 +131,16 @@ def auroc(scores: np.ndarray, labels: np.ndarray) -> float:
     return float((ranks[labels].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
 
 
-def evaluate_groups(ebm: GraspEBM, shards: list[dict]) -> dict:
-    """AUROC and pairwise ranking accuracy of the energy on the shards' labelled grasps."""
+def evaluate_groups(ebm, shards: list[dict]) -> dict:
+    """AUROC and pairwise ranking accuracy of the energy on the shards' labelled grasps.
+
+    ``ebm``: a :class:`GraspEBM`, or ``{gripper name: GraspEBM}`` to score each shard with the
+    point sets of the hand it was planned for (:func:`~steingrasp.data.shards.shard_gripper`)."""
     energies, labels, correct, pairs = [], [], 0.0, 0
     for shard in shards:
         t, q = tq_from_pose(shard["poses"])
-        e = ebm.energy(shard["cloud"], np.concatenate([t, q], axis=1), shard["widths"])
+        model = ebm[shard_gripper(shard)] if isinstance(ebm, dict) else ebm
+        e = model.energy(shard["cloud"], np.concatenate([t, q], axis=1), shard["widths"])
         y = shard["labels"].astype(bool)
         energies.append(e)
         labels.append(y)
@@ -161,6 +167,10 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
     shards : list of dict
         Labelled groups (:func:`steingrasp.data.load_shards`); about one in seven is held out.
     gripper : steingrasp._core.Gripper
+        The hand whose point sets the model carries (what it scores once saved). Each shard's
+        grasps are seen with the points of the hand they were planned for
+        (:func:`~steingrasp.data.shards.shard_gripper`), so shards of several hands train one
+        model conditioned on the gripper through its points.
     config : TrainConfig, optional
     progress : bool
 
@@ -170,13 +180,16 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
     """
     cfg = config or TrainConfig()
     torch.manual_seed(cfg.seed)
-    widths = np.asarray(gripper.widths)
+    hands = _hands(shards, gripper)
     train_shards, val_shards = _split_shards(shards)
-    pairs = build_pairs(train_shards, widths, cfg.variant, cfg.seed)
-    data = _pair_data(pairs, gripper)
+    pairs, grip = _hand_pairs(train_shards, hands, cfg)
+    data = _pair_data(pairs, grip)
     net = EnergyModel()
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-    ebm = GraspEBM(net, data.grip.numpy(), widths, {"variant": cfg.variant})
+    points = {name: gripper_local_points(g) for name, g in hands.items()}
+    models = {name: GraspEBM(net, p, hands[name].widths, {}) for name, p in points.items()}
+    ebm = GraspEBM(net, points[gripper.name], gripper.widths, {"variant": cfg.variant})
+    models[gripper.name] = ebm
     history, t0 = [], time.perf_counter()
     bar = _progress_bar(data.groups, cfg) if progress else None
     rng = np.random.default_rng(cfg.seed)
@@ -184,7 +197,7 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
         row = {"epoch": epoch + 1, **_train_epoch(net, opt, data, cfg.batch, rng, bar)}
         ebm.model = net.eval()
         if val_shards:
-            row.update({f"val_{k}": v for k, v in evaluate_groups(ebm, val_shards).items()})
+            row.update({f"val_{k}": v for k, v in evaluate_groups(models, val_shards).items()})
         row["elapsed_s"] = time.perf_counter() - t0
         history.append(row)
         if bar is not None:
@@ -196,8 +209,10 @@ def train(shards: list[dict], gripper, config: TrainConfig | None = None, progre
     _recalibrate_batchnorm(net, data, cfg.batch, rng)
     ebm.model = net.eval()
     if val_shards and history:
-        history[-1].update({f"val_{k}": v for k, v in evaluate_groups(ebm, val_shards).items()})
+        final = evaluate_groups(models, val_shards)
+        history[-1].update({f"val_{k}": v for k, v in final.items()})
     summary = _summary(cfg, pairs, val_shards, time.perf_counter() - t0, history)
+    summary["train_grippers"] = sorted({shard_gripper(s) for s in train_shards})
     ebm.config.update(summary)
     return TrainResult(ebm, history, summary)
 
@@ -212,9 +227,52 @@ def _split_shards(shards: list[dict]) -> tuple[list[dict], list[dict]]:
     return train_shards, val_shards
 
 
-def _pair_data(pairs: dict, gripper) -> _PairData:
-    """The pairs of :func:`~steingrasp.ebm.pairs.build_pairs` as tensors, clouds centred."""
-    grip = torch.as_tensor(gripper_local_points(gripper), dtype=torch.float32)
+def _hands(shards: list[dict], gripper) -> dict:
+    """``{name: Gripper}`` of the hands the shards were planned for, ``gripper`` among them."""
+    from ..grippers import load_gripper
+
+    names = sorted({shard_gripper(s) for s in shards} - {gripper.name})
+    return {gripper.name: gripper, **{n: load_gripper(n) for n in names}}
+
+
+def _hand_pairs(shards: list[dict], hands: dict, cfg: TrainConfig) -> tuple[dict, np.ndarray]:
+    """The training pairs of every hand's shards in one set, and the point sets ``(P, G, 3)``
+    of every hand's preshapes stacked: a grasp's preshape index points into its own hand's
+    sets. ValueError when no hand has a group with a successful grasp."""
+    parts, grips, offset = [], [], 0
+    for name, hand in hands.items():
+        own = [s for s in shards if shard_gripper(s) == name]
+        if own:
+            try:
+                pairs = build_pairs(own, np.asarray(hand.widths), cfg.variant, cfg.seed)
+            except ValueError:  # this hand's groups have no success; another's may
+                pairs = None
+            if pairs is not None:
+                pairs["pos_pre"] += offset
+                pairs["neg_pre"] += offset
+                parts.append(pairs)
+        grips.append(gripper_local_points(hand))
+        offset += len(hand.widths)
+    if not parts:
+        raise ValueError("no group has a successful grasp: nothing to train on")
+    return _concat_pairs(parts), np.concatenate(grips)
+
+
+def _concat_pairs(parts: list[dict]) -> dict:
+    """Pair sets of :func:`~steingrasp.ebm.pairs.build_pairs` as one (group indices shifted)."""
+    out = dict(parts[0])
+    for more in parts[1:]:
+        shift = len(out["clouds"])
+        for k in ("clouds", "names", "pos", "pos_pre", "neg", "neg_pre"):
+            out[k] = np.concatenate([out[k], more[k]])
+        out["group"] = np.concatenate([out["group"], more["group"] + shift])
+    return out
+
+
+def _pair_data(pairs: dict, grip_points: np.ndarray) -> _PairData:
+    """The pairs of :func:`_hand_pairs` as tensors, clouds centred; ``grip_points`` ``(P, G, 3)``
+    the hand-frame point sets their preshape indices point into."""
+    grip = torch.as_tensor(grip_points, dtype=torch.float32)
     clouds = torch.as_tensor(pairs["clouds"])
     centroids = clouds.mean(dim=1)
     centred = clouds - centroids[:, None, :]
