@@ -127,6 +127,12 @@ ROBOTIQ_2F85 = Source(
     # The model's two sides are turned copies, 0.1 mm off a mirror image (left pad at
     # y = +0.0001 in the Menagerie base frame, right pad at 0).
     mirror_tol=5e-4,
+    notes={
+        "frame": "hand body frame of hand.xml (its own quat ignored): origin at the flange, +z "
+        "approach (palm to fingertips), fingers slide along +-y, closed (pads touching) at q = 0; "
+        "the four-bar linkage is taken at its reference opening and its finger parts slid from "
+        "there (scripts/gripper_assets/linkage.py); in 2f85.xml the driver joints' 0 is open",
+    },
 )
 
 SOURCES = {s.name: s for s in (FRANKA, ROBOTIQ_2F85)}
