@@ -111,3 +111,21 @@ def test_the_retarget_command_writes_the_copy_and_refuses_an_unknown_gripper(tmp
     assert json.loads(out.with_suffix(".json").read_text())["gripper"] == "robotiq_2f85"
     bad = cli("ebm", "retarget", "frozen_hard_v3", "--gripper", "no_such_hand", "-o", out)
     assert "no_such_hand" in assert_one_line_error(bad)
+
+
+def test_a_model_scores_another_hands_grasps_with_that_hands_points(tmp_path, hands, monkeypatch):
+    from steingrasp.ebm.retarget import model_for_gripper
+    from steingrasp.methods.models import get_core_model
+
+    monkeypatch.setenv("STEINGRASP_CACHE", str(tmp_path / "cache"))
+    franka, robotiq = hands
+    own = model_for_gripper("frozen_hard_v3", franka)
+    assert own.name == "frozen_hard_v3.safetensors"  # made for the Franka: itself
+    copy = model_for_gripper("frozen_hard_v3", robotiq)
+    assert copy.parent == tmp_path / "cache" / "models"
+    stamp = copy.stat().st_mtime_ns
+    assert model_for_gripper("frozen_hard_v3", robotiq) == copy  # cached, not rewritten
+    assert copy.stat().st_mtime_ns == stamp
+    ebm, _ = get_core_model("frozen_hard_v3", robotiq)
+    assert np.allclose(ebm.widths, robotiq.widths)
+    assert np.allclose(get_core_model("frozen_hard_v3", franka)[0].widths, franka.widths)

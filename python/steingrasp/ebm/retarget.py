@@ -10,12 +10,18 @@ hand's grasps well is measured, not assumed (``reports/gripper_choice``). numpy 
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .files import check_weights_path, gripper_local_points, read_config
+
+#: The hand a model's config names when it names none (every model before the 2F-85's).
+FRANKA = "franka_panda"
 
 
 def retarget_model(model, gripper, out) -> Path:
@@ -64,4 +70,35 @@ def retarget_model(model, gripper, out) -> Path:
     return target
 
 
-__all__ = ["retarget_model"]
+def model_for_gripper(model, gripper) -> Path:
+    """The weights that score ``gripper``'s grasps with ``model``: the model itself when its
+    config names that hand, else a retargeted copy (:func:`retarget_model`), written once into
+    the cache (``STEINGRASP_CACHE``) under a key of the model's and the description's bytes.
+
+    Parameters
+    ----------
+    model : str or path
+        A bundled model name or a ``.safetensors`` path.
+    gripper : steingrasp._core.Gripper
+        The hand planned for (its ``name`` and description ``path``).
+    """
+    weights, config = read_config(model)
+    if config.get("gripper", FRANKA) == gripper.name:
+        return weights
+    from ..assets import cache_dir
+
+    key = hashlib.sha256(weights.read_bytes() + Path(gripper.path).read_bytes()).hexdigest()
+    folder = cache_dir() / "models"
+    target = folder / f"{weights.stem}--{gripper.name}-{key[:16]}.safetensors"
+    if not (target.is_file() and target.with_suffix(".json").is_file()):
+        folder.mkdir(parents=True, exist_ok=True)
+        # Written in a private folder and renamed into place: racing workers each write whole
+        # files, and the config lands last, so a weights file without one is never read.
+        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+            made = retarget_model(weights, gripper, Path(tmp) / target.name)
+            os.replace(made, target)
+            os.replace(made.with_suffix(".json"), target.with_suffix(".json"))
+    return target
+
+
+__all__ = ["FRANKA", "model_for_gripper", "retarget_model"]

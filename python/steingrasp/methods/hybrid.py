@@ -126,7 +126,7 @@ def plan_learned(req: PlanRequest, *, use_matching: bool, costs: bool) -> tuple[
     and its gradient come from the Rust core; ``ebm`` and ``hybrid`` run their whole loop there
     (``SteinIcp.run_with_energy``), ``hybrid+cost`` adds its costs between core steps."""
     params = dict(req.params)
-    ebm, load_s = get_core_model(params.pop("model", None))
+    ebm, load_s = get_core_model(params.pop("model", None), req.gripper)
     energy_weight = _pop_weight(params, "energy_weight", ENERGY_WEIGHT)
     energy_decay = _pop_weight(params, "energy_decay", ENERGY_DECAY)
     error_weight = _pop_weight(params, "error_weight", ERROR_WEIGHT)
@@ -229,7 +229,7 @@ def plan_hybrid_metrics(req: PlanRequest) -> tuple[dict, dict]:
     """``hybrid-metrics``: AS-ICP over all preshapes, its grasps re-ordered by norm(energy) +
     norm(error), the paper's weakly integrated baseline."""
     params = dict(req.params)
-    ebm, load_s = get_core_model(params.pop("model", None))
+    ebm, load_s = get_core_model(params.pop("model", None), req.gripper)
     for name in ("energy_weight", "energy_decay"):  # no SVGD with the energy here
         params.pop(name, None)
     error_weight = _pop_weight(params, "error_weight", METRICS_ERROR_WEIGHT)

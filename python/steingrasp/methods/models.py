@@ -33,14 +33,23 @@ def _cached_core_model(path: str):
     return CoreEBM(path)
 
 
-def get_core_model(model=None) -> tuple[object, float]:
-    """As :func:`get_model`, the energy computed in the Rust core (no torch): what the methods
-    that only score grasps use (``as-icp+ebm``). Same energies as torch's up to float rounding
-    (``tests/test_ebm_core.py``)."""
+def get_core_model(model=None, gripper=None) -> tuple[object, float]:
+    """As :func:`get_model`, the energy computed in the Rust core (no torch): what the learned
+    methods use. Same energies as torch's up to float rounding (``tests/test_ebm_core.py``).
+
+    ``gripper`` (a loaded ``steingrasp._core.Gripper``): the hand whose grasps are scored. A
+    model made for another hand scores them with this hand's point sets and openings
+    (:func:`~steingrasp.ebm.retarget.model_for_gripper`): the Franka's models ordered the
+    2F-85's validation grasps far better so (``reports/gripper_choice``)."""
     t0 = time.perf_counter()
     from ..ebm.files import DEFAULT_MODEL, model_paths
 
-    ebm = _cached_core_model(str(model_paths(model or DEFAULT_MODEL)[0].resolve()))
+    path = model_paths(model or DEFAULT_MODEL)[0]
+    if gripper is not None:
+        from ..ebm.retarget import model_for_gripper
+
+        path = model_for_gripper(path, gripper)
+    ebm = _cached_core_model(str(path.resolve()))
     return ebm, time.perf_counter() - t0
 
 

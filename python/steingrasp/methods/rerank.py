@@ -65,7 +65,7 @@ def plan_pool_rank(
     enclosing = bool(params.pop("enclosing_first", enclosing))
     for name in _HYBRID_ONLY:
         params.pop(name, None)
-    loaded = [(get_core_model(name), w) for name, w in models]
+    loaded = [(get_core_model(name, req.gripper), w) for name, w in models]
     result, timing = base(req.with_params(params))
     t0 = time.perf_counter()
     poses = np.asarray(result["poses"], float)
@@ -96,7 +96,7 @@ def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
     widths = np.asarray(pool["width"], float)
     energies = [np.asarray(pool["energy"], float)]
     energies += [
-        get_core_model(name)[0].energy(req.cloud, poses, widths, threads=req.threads)
+        get_core_model(name, req.gripper)[0].energy(req.cloud, poses, widths, threads=req.threads)
         for name, _ in partners
     ]
     weights = [1.0] + [w for _, w in partners]
