@@ -129,3 +129,24 @@ def test_a_model_scores_another_hands_grasps_with_that_hands_points(tmp_path, ha
     ebm, _ = get_core_model("frozen_hard_v3", robotiq)
     assert np.allclose(ebm.widths, robotiq.widths)
     assert np.allclose(get_core_model("frozen_hard_v3", franka)[0].widths, franka.widths)
+
+
+def test_the_default_orders_the_2f85s_pool_by_its_own_model(monkeypatch):
+    import steingrasp
+    from steingrasp.methods import rerank
+
+    used = []
+    real = rerank.get_core_model
+
+    def spy(name, gripper=None):
+        used.append((name, gripper.name))
+        return real(name, gripper)
+
+    monkeypatch.setattr(rerank, "get_core_model", spy)
+    cloud = np.random.default_rng(0).uniform([-0.02, -0.03, 0], [0.02, 0.03, 0.08], (400, 3))
+    steingrasp.plan(cloud, gripper="robotiq_2f85", particles=2, iterations=2)
+    steingrasp.plan(cloud, particles=2, iterations=2)
+    assert used == [
+        ("joint_props_hard_v3_s1", "robotiq_2f85"),
+        ("household_props_hard_v3_s1", "franka_panda"),
+    ]

@@ -209,16 +209,19 @@ def test_the_franka_sim_file_is_the_build_scripts():
         assert json.loads(path.read_text()) == FRANKA_SIM
 
 
-def test_a_learned_order_for_another_hand_says_its_models_are_the_franka_hands():
+def test_only_an_unmeasured_learned_order_for_another_hand_warns():
+    import warnings
+
     import steingrasp
 
     cloud = np.random.default_rng(0).uniform([-0.02, -0.03, 0], [0.02, 0.03, 0.08], (400, 3))
-    with pytest.warns(UserWarning, match="trained on the franka_panda"):
-        steingrasp.plan(cloud, gripper="robotiq_2f85", particles=2, iterations=2)
-    import warnings
-
+    with pytest.warns(UserWarning, match="trained on the franka_panda.*own point sets"):
+        steingrasp.plan(
+            cloud, gripper="robotiq_2f85", method="as-icp+ebm", particles=2, iterations=2
+        )
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        steingrasp.plan(cloud, gripper="robotiq_2f85", particles=2, iterations=2)  # the default
         steingrasp.plan(cloud, gripper="robotiq_2f85", method="as-icp", particles=2, iterations=2)
 
 

@@ -211,16 +211,25 @@ def _plan(
 
 
 def _warn_of_another_hands_models(method: str, gripper_name: str) -> None:
-    """A learned method's bundled models were trained on the Franka hand's grasps: for another
-    hand their order is untested (``as-icp`` and ``proposals`` need no model)."""
+    """A learned method's models score another hand's grasps with that hand's point sets
+    (:func:`~steingrasp.methods.models.get_core_model`); only the default's order, and only for
+    the hands of :data:`~steingrasp.methods.rerank.VALIDATED_GRIPPERS`, was measured so
+    (``as-icp`` and ``proposals`` need no model)."""
     from .methods import LEARNED_METHODS
+    from .methods.rerank import VALIDATED_GRIPPERS
 
-    if method in LEARNED_METHODS and gripper_name != DEFAULT_GRIPPER:
-        warnings.warn(
-            f"{method!r} orders grasps by energy models trained on the {DEFAULT_GRIPPER} hand's "
-            f"grasps; for {gripper_name!r} that order is untested (method='as-icp' needs no model)",
-            stacklevel=4,
-        )
+    if method not in LEARNED_METHODS or gripper_name == DEFAULT_GRIPPER:
+        return
+    if method == DEFAULT_METHOD and gripper_name in VALIDATED_GRIPPERS:
+        return
+    measured = ", ".join(g for g in VALIDATED_GRIPPERS if g != DEFAULT_GRIPPER)
+    warnings.warn(
+        f"{method!r} orders grasps by energy models trained on the {DEFAULT_GRIPPER} hand's "
+        f"grasps, scoring {gripper_name!r}'s with its own point sets; that order was measured "
+        f"only for the default method with {measured} (reports/gripper_choice); "
+        "method='as-icp' needs no model",
+        stacklevel=4,
+    )
 
 
 def _check_method(method: str) -> None:

@@ -29,11 +29,22 @@ POOL_MODELS = (("frozen_hard_v3", 1.0), ("frozen_hard_v3_s1", 1.0))
 #: training data, the household training categories and their labelled proposals (before:
 #: ``frozen_hard_v3_s1``, ``reports/validation_v3/models``).
 PROPOSAL_POOL_MODELS = (("household_props_hard_v3_s1", 1.0),)
+#: ``as-icp+proposals+ebm`` for another hand: the models that order its pool, by gripper name,
+#: chosen on validation (``reports/gripper_choice``). A hand without an entry gets
+#: :data:`PROPOSAL_POOL_MODELS`, which score its grasps with its own point sets.
+#: The 2F-85's: one model trained on the Franka's data and the 2F-85's own, each grasp seen
+#: with its own hand's points (0.844 on validation against 0.777 for the Franka's model on the
+#: 2F-85's points and 0.520 on the Franka's).
+GRIPPER_POOL_MODELS: dict[str, tuple] = {"robotiq_2f85": (("joint_props_hard_v3_s1", 1.0),)}
 #: ``as-icp+proposals+ebm``: among the collision-free grasps, those that enclose observed points
 #: (:func:`~steingrasp.methods.ordering.encloses_points`) first (``params["enclosing_first"]``
 #: overrides it). Off: on the household validation run it gained +3.2 points (-0.2..+6.8), short
 #: of its rule (``reports/household_choice``).
 ENCLOSING_FIRST = False
+#: The hands whose default order (``as-icp+proposals+ebm``) was chosen on validation; the
+#: learned methods warn for any other (``steingrasp.planning``), and the default's for any hand
+#: not listed (``reports/gripper_choice``).
+VALIDATED_GRIPPERS = ("franka_panda", "robotiq_2f85")
 #: ``hybrid+rerank``: the model beside the plan's (weight 1) and its weight
 #: (``reports/rerank``, chosen on training objects).
 RERANK_MODEL = "ycb_group"
@@ -77,14 +88,17 @@ def plan_pool_rank(
     return out, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
 
 
-def plan_pool_rank_proposals(req: PlanRequest, *, models: tuple = PROPOSAL_POOL_MODELS):
+def plan_pool_rank_proposals(req: PlanRequest, *, models: tuple | None = None):
     """``as-icp+proposals+ebm`` (the default): AS-ICP's 224 grasps and the heuristic proposals
     (:mod:`steingrasp.proposals`, about 60 per view) in one pool, in ``as-icp+ebm``'s order:
     collision-free by the strict check first, then the models' mean min–max normalised energy
     over the whole pool (:data:`PROPOSAL_POOL_MODELS`). The pool was chosen on labelled
     validation pools (``reports/validation_v2/proposals``), its model on household and frozen
     validation sets (``reports/household_choice``). With :data:`ENCLOSING_FIRST`, the
-    collision-free grasps that enclose observed points come first."""
+    collision-free grasps that enclose observed points come first. Another hand's pool is
+    ordered by its models of :data:`GRIPPER_POOL_MODELS` where it has some."""
+    if models is None:
+        models = GRIPPER_POOL_MODELS.get(req.gripper.name, PROPOSAL_POOL_MODELS)
     return plan_pool_rank(req, models=models, base=plan_as_icp_proposals, enclosing=ENCLOSING_FIRST)
 
 
@@ -105,12 +119,14 @@ def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
 
 
 __all__ = [
+    "GRIPPER_POOL_MODELS",
     "POOL_MODELS",
     "PROPOSAL_POOL_MODELS",
     "RERANK3_MODELS",
     "RERANK_MODEL",
     "RERANK_MODELS",
     "RERANK_MODEL_WEIGHT",
+    "VALIDATED_GRIPPERS",
     "plan_pool_rank",
     "plan_pool_rank_proposals",
     "rerank_pool",
