@@ -125,7 +125,12 @@ def add_train_parser(sub) -> None:
     tr.add_argument("--lr", type=float, default=1e-3)
     tr.add_argument("--weight-decay", type=float, default=1e-5)
     tr.add_argument("--seed", type=int, default=0)
-    tr.add_argument("--gripper", default="franka_panda")
+    tr.add_argument(
+        "--gripper",
+        default="franka_panda",
+        help="the hand whose point sets the model carries (each shard's grasps are seen with "
+        "the points of the hand they were planned for) (default: franka_panda)",
+    )
     tr.add_argument("-q", "--quiet", action="store_true")
     tr.set_defaults(func=_cmd_train)
 
