@@ -33,6 +33,24 @@ def _cached_core_model(path: str):
     return CoreEBM(path)
 
 
+#: ``(weights, gripper name, description, their mtimes) -> the weights that score that hand``.
+_FOR_GRIPPER: dict[tuple, str] = {}
+
+
+def _weights_for(path, gripper) -> str:
+    """:func:`~steingrasp.ebm.retarget.model_for_gripper`, once per model, hand and version of
+    both files in a process (it reads and hashes both)."""
+    from pathlib import Path
+
+    files = (Path(path), Path(gripper.path))
+    key = (*map(str, files), gripper.name, *(p.stat().st_mtime_ns for p in files if p.is_file()))
+    if key not in _FOR_GRIPPER or not Path(_FOR_GRIPPER[key]).is_file():
+        from ..ebm.retarget import model_for_gripper
+
+        _FOR_GRIPPER[key] = str(model_for_gripper(path, gripper).resolve())
+    return _FOR_GRIPPER[key]
+
+
 def get_core_model(model=None, gripper=None) -> tuple[object, float]:
     """As :func:`get_model`, the energy computed in the Rust core (no torch): what the learned
     methods use. Same energies as torch's up to float rounding (``tests/test_ebm_core.py``).
@@ -44,12 +62,10 @@ def get_core_model(model=None, gripper=None) -> tuple[object, float]:
     t0 = time.perf_counter()
     from ..ebm.files import DEFAULT_MODEL, model_paths
 
-    path = model_paths(model or DEFAULT_MODEL)[0]
+    path = model_paths(model or DEFAULT_MODEL)[0].resolve()
     if gripper is not None:
-        from ..ebm.retarget import model_for_gripper
-
-        path = model_for_gripper(path, gripper)
-    ebm = _cached_core_model(str(path.resolve()))
+        path = _weights_for(path, gripper)
+    ebm = _cached_core_model(str(path))
     return ebm, time.perf_counter() - t0
 
 
