@@ -20,9 +20,6 @@ import numpy as np
 
 from .files import check_weights_path, gripper_local_points, read_config
 
-#: The hand a model's config names when it names none (every model before the 2F-85's).
-FRANKA = "franka_panda"
-
 
 def retarget_model(model, gripper, out) -> Path:
     """Writes ``out`` (``.safetensors``, with its ``.json``): ``model``'s weights with the point
@@ -82,8 +79,10 @@ def model_for_gripper(model, gripper) -> Path:
     gripper : steingrasp._core.Gripper
         The hand planned for (its ``name`` and description ``path``).
     """
+    from ..grippers import DEFAULT_GRIPPER  # what a config that names no hand was made for
+
     weights, config = read_config(model)
-    if config.get("gripper", FRANKA) == gripper.name:
+    if config.get("gripper", DEFAULT_GRIPPER) == gripper.name:
         return weights
     from ..assets import cache_dir
 
@@ -101,4 +100,4 @@ def model_for_gripper(model, gripper) -> Path:
     return target
 
 
-__all__ = ["FRANKA", "model_for_gripper", "retarget_model"]
+__all__ = ["model_for_gripper", "retarget_model"]
