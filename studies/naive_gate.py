@@ -89,18 +89,19 @@ def group_features(shard: dict, gripper, models) -> dict | None:
     }
 
 
-def rows_of(run: Path, gripper, models, limit: int = 0) -> list[dict]:
+def rows_of(run: Path, gripper, models, limit: int = 0, method: str = DEFAULT_METHOD) -> list[dict]:
     """One row per group that the run's naive and default trials both hold a record of (the
-    first ``limit`` of them; 0: all)."""
+    first ``limit`` of them; 0: all). ``method``: the run's name for the trials of today's
+    default (a run made before it was released names it ``as-icp+proposals+ebm:MODEL``)."""
     shards, _ = load_run(run)
     by = collections.defaultdict(dict)
     for s in shards:
         by[s["group_name"]][s["method"]] = s
     rows = []
-    todo = [g for g, m in sorted(by.items()) if {"naive", DEFAULT_METHOD} <= set(m)]
+    todo = [g for g, m in sorted(by.items()) if {"naive", method} <= set(m)]
     todo = todo[:limit] if limit else todo
     for k, g in enumerate(todo):
-        d = by[g][DEFAULT_METHOD]
+        d = by[g][method]
         feats = group_features(d, gripper, models)
         print(f"\r{run.name}: {k + 1}/{len(todo)}", end="", file=sys.stderr)
         if feats is None:
@@ -194,11 +195,16 @@ def main(argv=None) -> int:
     ap.add_argument("runs", nargs="+", type=Path, help="run folders with naive and the default")
     ap.add_argument("--out", type=Path, required=True, help="folder for the report")
     ap.add_argument("--limit", type=int, default=0, help="first N groups of each run (a check)")
+    ap.add_argument(
+        "--method",
+        default=DEFAULT_METHOD,
+        help="the runs' name for the default's trials (default: %(default)s)",
+    )
     args = ap.parse_args(argv)
     gripper = load_gripper(DEFAULT_GRIPPER)
     rows, counts = [], {}
     for run in args.runs:
-        got = rows_of(run, gripper, PROPOSAL_POOL_MODELS, args.limit)
+        got = rows_of(run, gripper, PROPOSAL_POOL_MODELS, args.limit, args.method)
         counts[run.name] = len(got)
         rows += got
     table = score(rows)

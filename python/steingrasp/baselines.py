@@ -15,6 +15,26 @@ from .grippers import DEFAULT_GRIPPER, description_max_width, description_name
 from .io import as_cloud
 
 
+def top_down_pose(points: np.ndarray, table_z: float | None, tcp_local) -> np.ndarray:
+    """The hand pose ``(4, 4)`` (world frame) of the naive top-down grasp of ``points``
+    ``(n, 3)`` (see the module docstring) for a hand whose tool-centre point is ``tcp_local``
+    ``(3,)`` in its own frame; ``table_z`` None: the cloud's lowest point."""
+    pts = np.asarray(points, dtype=float)
+    table = float(pts[:, 2].min()) if table_z is None else float(table_z)
+    centroid = pts.mean(axis=0)
+    xy = pts[:, :2] - centroid[:2]
+    # The eigenvector of the smaller variance is the narrow side: close the fingers along it.
+    _, vecs = np.linalg.eigh(xy.T @ xy / max(len(pts), 1))
+    closing = np.array([vecs[0, 0], vecs[1, 0], 0.0])
+    approach = np.array([0.0, 0.0, -1.0])
+    rot = np.column_stack([np.cross(closing, approach), closing, approach])
+    tcp = np.array([centroid[0], centroid[1], max(pts[:, 2].max() - 0.03, table + 0.02)])
+    pose = np.eye(4)
+    pose[:3, :3] = rot
+    pose[:3, 3] = tcp - rot @ np.asarray(tcp_local, dtype=float)
+    return pose
+
+
 def top_down(
     cloud, table_z: float | None = None, width: float | None = None, gripper=None
 ) -> GraspSet:
@@ -37,22 +57,11 @@ def top_down(
         One grasp.
     """
     pts = as_cloud(cloud)
-    table = float(pts[:, 2].min()) if table_z is None else float(table_z)
-    centroid = pts.mean(axis=0)
-    xy = pts[:, :2] - centroid[:2]
-    # The eigenvector of the smaller variance is the narrow side: close the fingers along it.
-    _, vecs = np.linalg.eigh(xy.T @ xy / max(len(pts), 1))
-    closing = np.array([vecs[0, 0], vecs[1, 0], 0.0])
-    approach = np.array([0.0, 0.0, -1.0])
-    rot = np.column_stack([np.cross(closing, approach), closing, approach])
-    tcp = np.array([centroid[0], centroid[1], max(pts[:, 2].max() - 0.03, table + 0.02)])
-    pose = np.eye(4)
-    pose[:3, :3] = rot
     hand = DEFAULT_GRIPPER if gripper is None else gripper
     tcp_local = default_tcp(hand)
     if width is None:
         width = description_max_width(hand)
-    pose[:3, 3] = tcp - rot @ tcp_local
+    pose = top_down_pose(pts, table_z, tcp_local)
     return GraspSet(
         poses=pose[None],
         widths=np.array([width]),

@@ -15,6 +15,7 @@ import numpy as np
 
 from .as_icp import plan_as_icp, plan_as_icp_proposals
 from .models import get_core_model, model_pairs
+from .naive_gate import naive_first
 from .ordering import RERANK_TABLE_CLEARANCE, by_ensemble, encloses_points, rerank_gate
 from .request import PlanRequest
 
@@ -41,6 +42,11 @@ GRIPPER_POOL_MODELS: dict[str, tuple] = {"robotiq_2f85": (("joint_props_hard_v3_
 #: overrides it). Off: on the household validation run it gained +3.2 points (-0.2..+6.8), short
 #: of its rule (``reports/household_choice``).
 ENCLOSING_FIRST = False
+#: ``as-icp+proposals+ebm``: the naive top-down grasp goes first where it passes the strict
+#: check and the models' normalised energy of it is at most the top grasp's plus this margin
+#: (:func:`~steingrasp.methods.naive_gate.naive_first`; ``params["naive_gate"]`` overrides
+#: it); −inf: never (``reports/naive_gate``).
+NAIVE_GATE = -np.inf
 #: The hands whose default order (``as-icp+proposals+ebm``) was chosen on validation; the
 #: learned methods warn for any other (``steingrasp.planning``), and the default's for any hand
 #: not listed (``reports/gripper_choice``).
@@ -58,7 +64,12 @@ _HYBRID_ONLY = ("energy_weight", "energy_decay", "error_weight")
 
 
 def plan_pool_rank(
-    req: PlanRequest, *, models: tuple = POOL_MODELS, base=plan_as_icp, enclosing: bool = False
+    req: PlanRequest,
+    *,
+    models: tuple = POOL_MODELS,
+    base=plan_as_icp,
+    enclosing: bool = False,
+    naive_gate: float = -np.inf,
 ):
     """``as-icp+ebm``: AS-ICP over all preshapes (the pool its training data labels), ordered
     collision-free first, then by the ensemble's normalised energies (:data:`POOL_MODELS`;
@@ -67,13 +78,16 @@ def plan_pool_rank(
     ``base`` is the planner whose pool is ordered (:func:`plan_pool_rank_proposals` passes
     AS-ICP's grasps and the heuristic proposals together); it returns ``(result, timing)``.
     ``enclosing``: among the collision-free grasps, those that enclose observed points first
-    (``params["enclosing_first"]`` overrides it).
+    (``params["enclosing_first"]`` overrides it). ``naive_gate``: the margin of
+    :func:`~steingrasp.methods.naive_gate.naive_first` (``params["naive_gate"]`` overrides it;
+    −inf: off).
     """
     params = dict(req.params)
     if "model" in params:  # ``as-icp+ebm:MODEL``: that model alone
         models = ((params.pop("model"), 1.0),)
     models = model_pairs(params.pop("rerank_models", models))
     enclosing = bool(params.pop("enclosing_first", enclosing))
+    naive_gate = float(params.pop("naive_gate", naive_gate))
     for name in _HYBRID_ONLY:
         params.pop(name, None)
     loaded = [(get_core_model(name, req.gripper), w) for name, w in models]
@@ -84,6 +98,9 @@ def plan_pool_rank(
     energies = [ebm.energy(req.cloud, poses, widths, threads=req.threads) for (ebm, _), _ in loaded]
     second = encloses_points(result) if enclosing else None
     out = by_ensemble(result, energies, [w for _, w in loaded], result["collision_free"], second)
+    out = naive_first(
+        req.with_params(params), out, [(ebm, w) for (ebm, _), w in loaded], naive_gate
+    )
     load_s = sum(s for (_, s), _ in loaded)
     return out, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
 
@@ -99,7 +116,13 @@ def plan_pool_rank_proposals(req: PlanRequest, *, models: tuple | None = None):
     ordered by its models of :data:`GRIPPER_POOL_MODELS` where it has some."""
     if models is None:
         models = GRIPPER_POOL_MODELS.get(req.gripper.name, PROPOSAL_POOL_MODELS)
-    return plan_pool_rank(req, models=models, base=plan_as_icp_proposals, enclosing=ENCLOSING_FIRST)
+    return plan_pool_rank(
+        req,
+        models=models,
+        base=plan_as_icp_proposals,
+        enclosing=ENCLOSING_FIRST,
+        naive_gate=NAIVE_GATE,
+    )
 
 
 def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
@@ -120,6 +143,7 @@ def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
 
 __all__ = [
     "GRIPPER_POOL_MODELS",
+    "NAIVE_GATE",
     "POOL_MODELS",
     "PROPOSAL_POOL_MODELS",
     "RERANK3_MODELS",
