@@ -3,10 +3,10 @@ grasp to the naive top-down grasp by more than a margin, the naive grasp goes fi
 
 Issue 26, item 4 ("where the models are unsure, the order may prefer the simplest grasp"): the
 naive grasp (:func:`steingrasp.baselines.top_down_pose`, fully open) takes the first place when
-it passes the strict check (the core's ``rank`` with the widest preshape, the request's
-obstacles included) and its normalised energy is at most the top grasp's plus ``delta``; the
-energies of the pool's models, each min–max normalised over the pool and the naive grasp
-together, then averaged by weight. Chosen on validation by ``reports/naive_gate``.
+it passes the strict check fully open (the core's ``rank`` at the widest preshape, the
+request's obstacles included) and its normalised energy is at most the top grasp's plus
+``delta``; the energies of the pool's models, each min–max normalised over the pool and the
+naive grasp together, then averaged by weight. Chosen on validation by ``reports/naive_gate``.
 """
 
 from __future__ import annotations
@@ -39,7 +39,8 @@ def naive_first(req: PlanRequest, pool: dict, models: list, delta: float) -> dic
     if delta == -np.inf or len(poses) == 0:
         return pool
     state, preshape = naive_state(req)
-    row = req.stein_icp([preshape], {**req.params, "particles": 1}).rank(state)
+    run = req.stein_icp([preshape], {**req.params, "particles": 1})
+    row = run.rank(state, [preshape])  # checked fully open, as it is executed
     if not bool(np.asarray(row["collision_free"])[0]):
         return pool
     widths = np.concatenate([np.asarray(pool["width"], float), np.asarray(row["width"], float)])

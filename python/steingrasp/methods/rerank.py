@@ -45,8 +45,13 @@ ENCLOSING_FIRST = False
 #: ``as-icp+proposals+ebm``: the naive top-down grasp goes first where it passes the strict
 #: check and the models' normalised energy of it is at most the top grasp's plus this margin
 #: (:func:`~steingrasp.methods.naive_gate.naive_first`; ``params["naive_gate"]`` overrides
-#: it); −inf: never (``reports/naive_gate``).
-NAIVE_GATE = -np.inf
+#: it; −inf: never). Chosen on validation by a rule fixed before scoring
+#: (``reports/naive_gate``): +0.5 points on unseen household validation objects (+0.0..+1.2),
+#: flashlights from 1.3 points below naive to 1.2 above.
+NAIVE_GATE = 0.0
+#: The gate was measured for these hands on single objects only: another hand, or a scene with
+#: obstacles (``--scene``), keeps it off.
+NAIVE_GATE_GRIPPERS = ("franka_panda",)
 #: The hands whose default order (``as-icp+proposals+ebm``) was chosen on validation; the
 #: learned methods warn for any other (``steingrasp.planning``), and the default's for any hand
 #: not listed (``reports/gripper_choice``).
@@ -112,16 +117,19 @@ def plan_pool_rank_proposals(req: PlanRequest, *, models: tuple | None = None):
     over the whole pool (:data:`PROPOSAL_POOL_MODELS`). The pool was chosen on labelled
     validation pools (``reports/validation_v2/proposals``), its model on household and frozen
     validation sets (``reports/household_choice``). With :data:`ENCLOSING_FIRST`, the
-    collision-free grasps that enclose observed points come first. Another hand's pool is
+    collision-free grasps that enclose observed points come first; then the naive grasp may
+    take the first place (:data:`NAIVE_GATE`, for the hands of :data:`NAIVE_GATE_GRIPPERS`
+    without obstacles). Another hand's pool is
     ordered by its models of :data:`GRIPPER_POOL_MODELS` where it has some."""
     if models is None:
         models = GRIPPER_POOL_MODELS.get(req.gripper.name, PROPOSAL_POOL_MODELS)
+    measured = req.gripper.name in NAIVE_GATE_GRIPPERS and req.obstacles is None
     return plan_pool_rank(
         req,
         models=models,
         base=plan_as_icp_proposals,
         enclosing=ENCLOSING_FIRST,
-        naive_gate=NAIVE_GATE,
+        naive_gate=NAIVE_GATE if measured else -np.inf,
     )
 
 
@@ -144,6 +152,7 @@ def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
 __all__ = [
     "GRIPPER_POOL_MODELS",
     "NAIVE_GATE",
+    "NAIVE_GATE_GRIPPERS",
     "POOL_MODELS",
     "PROPOSAL_POOL_MODELS",
     "RERANK3_MODELS",
