@@ -74,7 +74,9 @@ def features(pool: Path, models: list[str], cache: Path) -> dict:
     table: dict[str, list] = {}
     need = [m for m in models if f"energy:{m}" not in old]
     if not old or need:
-        ebms = {m: get_core_model(m)[0] for m in (models if not old else need)}
+        # The pools are the Franka hand's: a model made for (or with) another hand scores them
+        # with the Franka's point sets, as the planner does.
+        ebms = {m: get_core_model(m, gripper)[0] for m in (models if not old else need)}
         for k, path in enumerate(shards):
             s = load_shard(path)
             m = len(s["labels"])
