@@ -25,11 +25,13 @@ from .request import PlanRequest
 #: protocol-3 labels (``reports/validation_v3/models``; before: ``frozen_hard`` + ``ycb_round2``).
 POOL_MODELS = (("frozen_hard_v3", 1.0), ("frozen_hard_v3_s1", 1.0))
 #: ``as-icp+proposals+ebm`` (the default): the same for AS-ICP's grasps and the proposals in one
-#: pool. Chosen on the household split's validation categories and the frozen validation pools
-#: by a rule fixed before scoring (``reports/household_choice``): a model trained on the frozen
-#: training data, the household training categories and their labelled proposals (before:
-#: ``frozen_hard_v3_s1``, ``reports/validation_v3/models``).
-PROPOSAL_POOL_MODELS = (("household_props_hard_v3_s1", 1.0),)
+#: pool. Chosen on unseen household validation objects and the frozen validation pools by a rule
+#: fixed before scoring (``reports/model_choice_v2``): the model trained on the Franka's data
+#: (the frozen and household training sets and their labelled proposals) beside the joint model
+#: that also learned the 2F-85's (each grasp with its own hand's points), +5.0 points
+#: (+2.7..+7.3) over the first alone on 600 household validation groups (before:
+#: ``household_props_hard_v3_s1`` alone, ``reports/household_choice``).
+PROPOSAL_POOL_MODELS = (("household_props_hard_v3_s1", 1.0), ("joint_props_hard_v3_s1", 1.0))
 #: ``as-icp+proposals+ebm`` for another hand: the models that order its pool, by gripper name,
 #: chosen on validation (``reports/gripper_choice``). A hand without an entry gets
 #: :data:`PROPOSAL_POOL_MODELS`, which score its grasps with its own point sets.
