@@ -28,6 +28,8 @@ MEAN_TOLERANCE = 0.01
 
 
 def rates(run: Path) -> tuple[dict, dict]:
+    """``({method: {group: rate}}, {group: object})`` over the groups every method of the run
+    finished; ValueError for a folder without task shards."""
     shards, _ = load_run(run)
     if not shards:
         raise ValueError(f"{run}: no task shards")
