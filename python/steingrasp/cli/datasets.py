@@ -12,6 +12,7 @@ from .. import _core
 OBJECT_SETS = (
     "train, validation, test, all (the frozen split), ycb-train, ycb-unseen, ycb, "
     "household-train, household-validation, household-test (the household split), "
+    "household-validation-extra (objects 50-99 of each validation category), "
     "household-excluded (training objects of a held-out household category); "
     "household-PART:K the first K of each category; -NAME leaves out"
 )
@@ -27,7 +28,9 @@ def object_ids(spec: str) -> list[str]:
     the frozen split's training objects of a category the household split holds out (a YCB
     mug, its ``frozen_train_excluded``). A token ``-NAME`` (a set or an id) removes those
     objects from what the tokens before it named: ``train,-household-excluded``;
-    ``household-<part>:K`` names the first K objects of each category of a part."""
+    ``household-<part>:K`` names the first K objects of each category of a part;
+    ``household-validation-extra`` the supplement of more validation objects
+    (``steingrasp.objects.household.extra``)."""
     from ..objects.splits import load_frozen_split
     from ..objects.ycb import load_split
 
@@ -39,16 +42,24 @@ def object_ids(spec: str) -> list[str]:
     named["ycb"] = sorted(ycb["train"] + ycb["unseen"])
     tokens = [tok.strip() for tok in spec.split(",") if tok.strip()]
     if any(tok.lstrip("-").startswith("household-") for tok in tokens):
+        from ..objects.household.extra import EXTRA_PART, extra_validation_objects
         from ..objects.household.split import PARTS, household_objects, load_household_split
 
         named.update({f"household-{part}": household_objects(part) for part in PARTS})
+        named[f"household-{EXTRA_PART}"] = extra_validation_objects()
         named["household-excluded"] = sorted(load_household_split()["frozen_train_excluded"])
         for tok in tokens:
             part, _, k = tok.lstrip("-").removeprefix("household-").partition(":")
             if tok.lstrip("-").startswith("household-") and k:
-                if part not in PARTS or not k.isdigit() or int(k) < 1:
-                    raise ValueError(f"{tok!r}: household-PART:K, PART one of {PARTS}, K >= 1")
-                named[tok.lstrip("-")] = household_objects(part, per_category=int(k))
+                if part not in (*PARTS, EXTRA_PART) or not k.isdigit() or int(k) < 1:
+                    raise ValueError(
+                        f"{tok!r}: household-PART:K, PART one of {(*PARTS, EXTRA_PART)}, K >= 1"
+                    )
+                named[tok.lstrip("-")] = (
+                    extra_validation_objects(int(k))
+                    if part == EXTRA_PART
+                    else household_objects(part, per_category=int(k))
+                )
     ids: dict[str, None] = {}
     for tok in tokens:
         if tok.startswith("-"):
@@ -69,18 +80,19 @@ def object_meshes(spec: str) -> dict[str, Path]:
 def household_members(ids: list[str]) -> bool:
     """True if every id is an object of the household split, False if none is; ValueError for
     a mix (the two splits draw their views differently)."""
-    from ..objects.household.split import load_household_split
+    from ..objects.household.extra import household_records
 
     if not any(i.startswith(("hh_", "rs_")) for i in ids):
         return False
-    members = load_household_split()["objects"]
+    members = household_records()
     inside = [i in members for i in ids]
     if all(inside):
         return True
     strays = [i for i, ok in zip(ids, inside, strict=True) if not ok and i[:3] in ("hh_", "rs_")]
     if strays:
         raise ValueError(
-            f"{strays[0]} is not an object of the household split (assets/splits/household.json)"
+            f"{strays[0]} is not an object of the household split (assets/splits/household.json) "
+            "or of its validation supplement (household-validation-extra)"
         )
     raise ValueError(
         "mix of household-split objects and others: run them as separate commands (their "

@@ -64,12 +64,11 @@ def _cmd_experiment_run(args: argparse.Namespace) -> int:
         ids = object_ids(args.objects)
         ids = [ids[i] for i in np.random.default_rng(0).permutation(len(ids))]
         if household_members(ids):
+            from ..objects.household.extra import household_part_of
             from ..objects.household.groups import household_evaluation_groups
-            from ..objects.household.split import PARTS, load_household_split
 
             groups = household_evaluation_groups(ids)
-            d = load_household_split()
-            split_of = {o: f"household-{part}" for part in PARTS for o in d[part]}
+            split_of = household_part_of()
         else:
             groups = evaluation_groups(ids)
     seeds, params = args.seeds, {"iterations": args.iterations, "particles": args.particles}

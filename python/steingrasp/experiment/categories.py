@@ -18,9 +18,9 @@ def object_categories(objects) -> dict[str, str]:
     objects = [o for o in objects if o.startswith(("hh_", "rs_"))]
     if not objects:
         return {}
-    from ..objects.household.split import load_household_split
+    from ..objects.household.extra import household_records
 
-    members = load_household_split()["objects"]
+    members = household_records()
     return {o: members[o]["category"] for o in objects if o in members}
 
 

@@ -466,9 +466,16 @@ def _failure_gallery(folder: Path) -> str:
 
 def is_split_run(run_dir) -> bool:
     """Whether a run's shards are of a split's validation or test groups (the frozen split's,
-    or the household split's ``household-validation`` / ``household-test``)."""
+    or the household split's ``household-validation`` / ``household-test``, or the
+    supplement's ``household-validation-extra``)."""
     shards, _ = load_run(run_dir)
-    held_out = ("validation", "test", "household-validation", "household-test")
+    held_out = (
+        "validation",
+        "test",
+        "household-validation",
+        "household-validation-extra",
+        "household-test",
+    )
     return any(s.get("split") in held_out for s in shards)
 
 
