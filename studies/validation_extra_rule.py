@@ -138,10 +138,6 @@ def table(part: dict, title: str) -> list[str]:
             f"{d * 100:+.1f} ({lo * 100:+.1f}..{hi * 100:+.1f}) | "
             f"{-s['worst_shortfall']:+.3f} | {cells} |"
         )
-    naive = next(iter(part.values()))["categories"]
-    lines.append(
-        "| naive | | | | | | " + " | ".join(f"{naive[c]['naive']:.3f}" for c in cats) + " |"
-    )
     return [*lines, ""]
 
 
