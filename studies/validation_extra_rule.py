@@ -32,6 +32,11 @@ METHOD = "as-icp+proposals+ebm"
 #: Supplement indices (object index minus PER_CATEGORY) of X1; X2 is the rest.
 X1_LAST = 34
 PICK_MARGIN, CATEGORY_SLACK = 0.01, 0.02
+#: The addendum's candidates need F (``studies/pool_models.py``'s ``top1.json`` on the frozen
+#: validation pools) at most this far below D's: their pooled orders' names there.
+F_TOLERANCE = 0.02
+R, J, V1 = "household_props_hard_v3_s1", "joint_props_hard_v3_s1", "joint_view1_props_hard_v3_s1"
+F_ORDERS = {"D": f"{R} + {J}", "M1": f"{R} + {V1}", "M2": f"{R} + {J} + {V1}"}
 
 
 def part_of(obj: str) -> str:
@@ -80,8 +85,29 @@ def score(run: Path, candidates: dict[str, Path]) -> dict:
     return out
 
 
+def f_eligible(f_table: dict, names: list[str]) -> tuple[list[str], list[str]]:
+    """The addendum's F clause: ``(eligible names, report lines)``; names without an F order
+    (C1-C3, whose rule has no F clause) pass."""
+    d = f_table[F_ORDERS["D"]]["top1"][0]
+    keep, lines = [], []
+    for n in names:
+        if n not in F_ORDERS:
+            keep.append(n)
+            continue
+        f = f_table[F_ORDERS[n]]["top1"][0]
+        ok = f >= d - F_TOLERANCE - 1e-12
+        lines.append(
+            f"- {n}: F {f:.3f} against D's {d:.3f}: {'eligible' if ok else 'not eligible'}."
+        )
+        if ok:
+            keep.append(n)
+    return keep, lines
+
+
 def pick(res: dict, names: list[str]) -> tuple[str | None, list[str]]:
     """Rule 1 on X1."""
+    if not names:
+        return None, ["**None picked** (no eligible candidate): D stays."]
     x1 = res["X1"]
     d = x1["D"]
     best = max(names, key=lambda n: x1[n]["mean"])
@@ -146,6 +172,7 @@ def main(argv=None) -> int:
     ap.add_argument("--run", type=Path, required=True)
     ap.add_argument("--candidate", action="append", default=[], help="NAME=RUN")
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--f-top1", type=Path, help="pool_models.py's top1.json on F (addendum)")
     args = ap.parse_args(argv)
     try:
         cands = dict(c.split("=", 1) for c in args.candidate)
@@ -153,7 +180,10 @@ def main(argv=None) -> int:
     except (OSError, ValueError, KeyError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    picked, lines = pick(res, list(cands))
+    names, f_lines = list(cands), []
+    if args.f_top1:
+        names, f_lines = f_eligible(json.loads(args.f_top1.read_text()), names)
+    picked, lines = pick(res, names)
     res["picked"] = picked
     text = [
         "# Order candidates on new validation objects (the rule applied)",
@@ -165,6 +195,8 @@ def main(argv=None) -> int:
         *table(res["X1"], "X1: supplement objects 0–34 per category, seed 0"),
         "### Rule 1",
         "",
+        *f_lines,
+        *([""] if f_lines else []),
         *lines,
         "",
     ]
