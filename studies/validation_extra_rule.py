@@ -22,9 +22,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from naive_gate_confirm import rates as rates_of
 from steingrasp.experiment.categories import object_categories
-from steingrasp.experiment.split_report import cluster_bootstrap
+from steingrasp.experiment.split_report import cluster_bootstrap, load_run
 from steingrasp.objects.household.categories import parse
 from steingrasp.objects.household.split import PER_CATEGORY
 
@@ -37,6 +36,23 @@ PICK_MARGIN, CATEGORY_SLACK = 0.01, 0.02
 F_TOLERANCE = 0.02
 R, J, V1 = "household_props_hard_v3_s1", "joint_props_hard_v3_s1", "joint_view1_props_hard_v3_s1"
 F_ORDERS = {"D": f"{R} + {J}", "M1": f"{R} + {V1}", "M2": f"{R} + {J} + {V1}"}
+
+
+def rates_of(run: Path) -> tuple[dict, dict]:
+    """``({method: {group: rate}}, {group: object})``: each group's success averaged over all
+    the seeds its shard holds (X1's groups one, X2's two); ValueError without task shards."""
+    shards, _ = load_run(run)
+    if not shards:
+        raise ValueError(f"{run}: no task shards")
+    rates: dict = {}
+    obj = {}
+    for s in shards:
+        if s["records"]:
+            rates.setdefault(s["method"], {})[s["group_name"]] = float(
+                np.mean([r["success"] for r in s["records"]])
+            )
+            obj[s["group_name"]] = s["object"]
+    return rates, obj
 
 
 def part_of(obj: str) -> str:
