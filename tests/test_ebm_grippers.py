@@ -150,4 +150,5 @@ def test_the_default_orders_the_2f85s_pool_by_its_own_model(monkeypatch):
         ("joint_props_hard_v3_s1", "robotiq_2f85"),
         ("household_props_hard_v3_s1", "franka_panda"),
         ("joint_props_hard_v3_s1_franka", "franka_panda"),
+        ("joint_view1_props_hard_v3_s1_franka", "franka_panda"),
     ]

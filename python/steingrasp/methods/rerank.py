@@ -30,11 +30,18 @@ POOL_MODELS = (("frozen_hard_v3", 1.0), ("frozen_hard_v3_s1", 1.0))
 #: (the frozen and household training sets and their labelled proposals) beside the joint model
 #: that also learned the 2F-85's (each grasp with its own hand's points), +5.0 points
 #: (+2.7..+7.3) over the first alone on 600 household validation groups (before:
-#: ``household_props_hard_v3_s1`` alone, ``reports/household_choice``). The joint model is
-#: bundled as its copy with the Franka's point sets (``steingrasp ebm retarget
-#: joint_props_hard_v3_s1 --gripper franka_panda``; the bytes the validation and test runs used)
-#: so that a plain install plans without the ``train`` extra that retargeting needs.
-PROPOSAL_POOL_MODELS = (("household_props_hard_v3_s1", 1.0), ("joint_props_hard_v3_s1_franka", 1.0))
+#: ``household_props_hard_v3_s1`` alone, ``reports/household_choice``); and a third, the joint
+#: model's recipe trained with a second view of 922 of the 954 household training objects
+#: (``reports/validation_extra``: +1.6 points, +0.4..+2.9, on 1000 new household validation
+#: groups; +2.7 on the 300 that confirmed it). The joint models are bundled as their copies
+#: with the Franka's point sets (``steingrasp ebm retarget joint_props_hard_v3_s1 --gripper
+#: franka_panda``; the bytes the validation and test runs used) so that a plain install plans
+#: without the ``train`` extra that retargeting needs.
+PROPOSAL_POOL_MODELS = (
+    ("household_props_hard_v3_s1", 1.0),
+    ("joint_props_hard_v3_s1_franka", 1.0),
+    ("joint_view1_props_hard_v3_s1_franka", 1.0),
+)
 #: ``as-icp+proposals+ebm`` for another hand: the models that order its pool, by gripper name,
 #: chosen on validation (``reports/gripper_choice``). A hand without an entry gets
 #: :data:`PROPOSAL_POOL_MODELS`, which score its grasps with its own point sets.
