@@ -1,5 +1,5 @@
-"""The rule of ``reports/validation_extra/RULE.md``: three order candidates against the released
-default on new validation objects (``household-validation-extra``), picked on X1 and confirmed
+"""The rule of ``reports/validation_extra/RULE.md``: order candidates and a retrained model against
+the default on new validation objects (``household-validation-extra``), picked on X1 and confirmed
 on X2.
 
 ``--run`` holds naive and D (``as-icp+proposals+ebm`` from the released checkout);
@@ -11,7 +11,11 @@ index minus the split's 50 per category). Usage (from the repository root)::
         --candidate C1=reports/validation_extra/runs_c1_jx2 \\
         --candidate C2=reports/validation_extra/runs_c2_three \\
         --candidate C3=reports/validation_extra/runs_c3_enclosing \\
-        --out reports/validation_extra
+        --candidate M1=reports/validation_extra/runs_m1_view1 \\
+        --candidate M2=reports/validation_extra/runs_m2_view1 \\
+        --f-top1 reports/validation_extra/F/top1.json --out reports/validation_extra
+
+``--f-top1`` applies the addendum's F clause to M1 and M2.
 """
 
 from __future__ import annotations
