@@ -12,7 +12,7 @@ mkdir -p out
 view=assets/objects/006_mustard_bottle/views/yaw000_h0.70
 steingrasp plan "$view/cloud.ply" -o out/grasps.json --render out/grasps.png
 steingrasp evaluate --grasps out/grasps.json --scene "$view" --top 3 -o out/outcomes.json
-python scripts/test_split_rate.py reports/test_v7/split_report.json
+python scripts/test_split_rate.py reports/test_v8/split_report.json
 echo
 echo "A hard view: a mug seen from low down (out/mug_grasps.json, out/mug_grasps.png)"
 mug=assets/objects/025_mug/views/yaw180_h0.10

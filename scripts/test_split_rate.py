@@ -1,7 +1,7 @@
 """Print the default method's success rate on the frozen test split, from a split report
 (``steingrasp experiment report``), so that one demo view is never taken for the whole story.
 
-    python scripts/test_split_rate.py reports/test_v7/split_report.json
+    python scripts/test_split_rate.py reports/test_v8/split_report.json
 """
 
 from __future__ import annotations
