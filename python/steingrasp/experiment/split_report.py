@@ -466,16 +466,10 @@ def _failure_gallery(folder: Path) -> str:
 
 def is_split_run(run_dir) -> bool:
     """Whether a run's shards are of a split's validation or test groups (the frozen split's,
-    or the household split's ``household-validation`` / ``household-test``, or the
-    supplement's ``household-validation-extra``)."""
+    the household split's or its supplement's ``household-validation-extra``)."""
     shards, _ = load_run(run_dir)
-    held_out = (
-        "validation",
-        "test",
-        "household-validation",
-        "household-validation-extra",
-        "household-test",
-    )
+    household = ("validation", "validation-extra", "test")
+    held_out = {"validation", "test", *(f"household-{part}" for part in household)}
     return any(s.get("split") in held_out for s in shards)
 
 
