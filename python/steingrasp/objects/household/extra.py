@@ -30,16 +30,23 @@ def extra_validation_objects(per_category: int | None = None, path=None) -> list
     k = EXTRA_PER_CATEGORY if per_category is None else int(per_category)
     if not 1 <= k <= EXTRA_PER_CATEGORY:
         raise ValueError(f"per_category must be in 1-{EXTRA_PER_CATEGORY}, got {per_category}")
-    d = load_household_split(path)
-    start = int(d["per_category"])
-    return sorted(object_id(c, start + i) for c in d["categories"]["validation"] for i in range(k))
+    return _extra_of(load_household_split(path), k)
+
+
+def _extra_of(split: dict, k: int = EXTRA_PER_CATEGORY) -> list[str]:
+    """The first ``k`` supplement objects per validation category of a loaded split."""
+    start = int(split["per_category"])
+    return sorted(
+        object_id(c, start + i) for c in split["categories"]["validation"] for i in range(k)
+    )
 
 
 def household_records(path=None) -> dict[str, dict]:
     """``{id: {category, family, source, ...}}`` of the split's members and of the supplement
     (whose records add ``"part": "validation-extra"``)."""
-    records = dict(load_household_split(path)["objects"])
-    for name in extra_validation_objects(path=path):
+    split = load_household_split(path)
+    records = dict(split["objects"])
+    for name in _extra_of(split):
         category = parse(name)[0]
         records[name] = {
             "category": category,
@@ -58,5 +65,5 @@ def household_part_of(path=None) -> dict[str, str]:
 
     d = load_household_split(path)
     out = {o: f"household-{part}" for part in PARTS for o in d[part]}
-    out.update({o: f"household-{EXTRA_PART}" for o in extra_validation_objects(path=path)})
+    out.update({o: f"household-{EXTRA_PART}" for o in _extra_of(d)})
     return out
