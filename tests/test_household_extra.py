@@ -29,6 +29,25 @@ def test_first_k_of_each_category_and_bounds():
     for bad in (0, EXTRA_PER_CATEGORY + 1):
         with pytest.raises(ValueError, match="per_category"):
             extra_validation_objects(bad)
+    with pytest.raises(ValueError, match="unknown supplement"):
+        extra_validation_objects(1, part="validation-extra9")
+
+
+def test_second_supplement_follows_the_first_without_overlap():
+    split = load_household_split()
+    first, second = extra_validation_objects(), extra_validation_objects(part="validation-extra2")
+    assert len(second) == len(first) and not set(first) & set(second)
+    assert min(parse(n)[1] for n in second) == split["per_category"] + EXTRA_PER_CATEGORY
+    assert max(parse(n)[1] for n in second) == split["per_category"] + 2 * EXTRA_PER_CATEGORY - 1
+    records, part_of = household_records(), household_part_of()
+    assert {records[n]["part"] for n in second} == {"validation-extra2"}
+    assert {part_of[n] for n in second} == {"household-validation-extra2"}
+    one = extra_validation_objects(1, part="validation-extra2")
+    assert object_ids("household-validation-extra2:1") == one
+    assert object_ids("household-validation-extra2:2,-household-validation-extra2:1") == [
+        n for n in extra_validation_objects(2, part="validation-extra2") if n not in one
+    ]
+    assert household_members(one)
 
 
 def test_records_parts_and_object_sets_name_the_supplement():

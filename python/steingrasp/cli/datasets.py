@@ -12,7 +12,8 @@ from .. import _core
 OBJECT_SETS = (
     "train, validation, test, all (the frozen split), ycb-train, ycb-unseen, ycb, "
     "household-train, household-validation, household-test (the household split), "
-    "household-validation-extra (objects 50-99 of each validation category), "
+    "household-validation-extra, household-validation-extra2 (objects 50-99 and 100-149 of "
+    "each validation category), "
     "household-excluded (training objects of a held-out household category); "
     "household-PART:K the first K of each category; -NAME leaves out"
 )
@@ -29,8 +30,8 @@ def object_ids(spec: str) -> list[str]:
     mug, its ``frozen_train_excluded``). A token ``-NAME`` (a set or an id) removes those
     objects from what the tokens before it named: ``train,-household-excluded``;
     ``household-<part>:K`` names the first K objects of each category of a part;
-    ``household-validation-extra`` the supplement of more validation objects
-    (``steingrasp.objects.household.extra``)."""
+    ``household-validation-extra`` and ``household-validation-extra2`` the supplements of more
+    validation objects (``steingrasp.objects.household.extra``)."""
     from ..objects.splits import load_frozen_split
     from ..objects.ycb import load_split
 
@@ -42,22 +43,23 @@ def object_ids(spec: str) -> list[str]:
     named["ycb"] = sorted(ycb["train"] + ycb["unseen"])
     tokens = [tok.strip() for tok in spec.split(",") if tok.strip()]
     if any(tok.lstrip("-").startswith("household-") for tok in tokens):
-        from ..objects.household.extra import EXTRA_PART, extra_validation_objects
+        from ..objects.household.extra import EXTRA_PARTS, extra_validation_objects
         from ..objects.household.split import PARTS, household_objects, load_household_split
 
         named.update({f"household-{part}": household_objects(part) for part in PARTS})
-        named[f"household-{EXTRA_PART}"] = extra_validation_objects()
+        for extra in EXTRA_PARTS:
+            named[f"household-{extra}"] = extra_validation_objects(part=extra)
         named["household-excluded"] = sorted(load_household_split()["frozen_train_excluded"])
         for tok in tokens:
             part, _, k = tok.lstrip("-").removeprefix("household-").partition(":")
             if tok.lstrip("-").startswith("household-") and k:
-                if part not in (*PARTS, EXTRA_PART) or not k.isdigit() or int(k) < 1:
+                if part not in (*PARTS, *EXTRA_PARTS) or not k.isdigit() or int(k) < 1:
                     raise ValueError(
-                        f"{tok!r}: household-PART:K, PART one of {(*PARTS, EXTRA_PART)}, K >= 1"
+                        f"{tok!r}: household-PART:K, PART one of {(*PARTS, *EXTRA_PARTS)}, K >= 1"
                     )
                 named[tok.lstrip("-")] = (
-                    extra_validation_objects(int(k))
-                    if part == EXTRA_PART
+                    extra_validation_objects(int(k), part=part)
+                    if part in EXTRA_PARTS
                     else household_objects(part, per_category=int(k))
                 )
     ids: dict[str, None] = {}
@@ -92,7 +94,7 @@ def household_members(ids: list[str]) -> bool:
     if strays:
         raise ValueError(
             f"{strays[0]} is not an object of the household split (assets/splits/household.json) "
-            "or of its validation supplement (household-validation-extra)"
+            "or of its validation supplements (household-validation-extra, -extra2)"
         )
     raise ValueError(
         "mix of household-split objects and others: run them as separate commands (their "

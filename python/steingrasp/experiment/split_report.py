@@ -466,9 +466,9 @@ def _failure_gallery(folder: Path) -> str:
 
 def is_split_run(run_dir) -> bool:
     """Whether a run's shards are of a split's validation or test groups (the frozen split's,
-    the household split's or its supplement's ``household-validation-extra``)."""
+    the household split's or its supplements' ``household-validation-extra[2]``)."""
     shards, _ = load_run(run_dir)
-    household = ("validation", "validation-extra", "test")
+    household = ("validation", "validation-extra", "validation-extra2", "test")
     held_out = {"validation", "test", *(f"household-{part}" for part in household)}
     return any(s.get("split") in held_out for s in shards)
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..baselines import top_down_pose
 from ..grasps import tq_from_pose
+from .middle_prior import middle_offsets
 from .ordering import norm01
 from .request import PlanRequest
 
@@ -28,12 +29,16 @@ def naive_state(req: PlanRequest) -> tuple[np.ndarray, int]:
     return np.hstack([t, q]), int(np.argmin(np.abs(widths - float(req.gripper.max_width))))
 
 
-def naive_first(req: PlanRequest, pool: dict, models: list, delta: float) -> dict:
+def naive_first(
+    req: PlanRequest, pool: dict, models: list, delta: float, middle_weight: float = 0.0
+) -> dict:
     """``pool`` (ordered, best first; the core's result arrays with ``energy`` and ``score``)
     with the naive grasp put first where the gate of the module docstring passes; the pool
     unchanged otherwise (and always when ``delta`` is −inf or the pool is empty).
 
     ``models``: ``[(ebm, weight), ...]`` of the core energy models that ordered the pool.
+    ``middle_weight``: the weight of :mod:`.middle_prior`'s term in that order (0: none); the
+    gate compares the naive grasp and the top grasp with it too.
     """
     poses = np.asarray(pool["poses"], float)
     if delta == -np.inf or len(poses) == 0:
@@ -48,6 +53,8 @@ def naive_first(req: PlanRequest, pool: dict, models: list, delta: float) -> dic
     energies = [ebm.energy(req.cloud, both, widths, threads=req.threads) for ebm, _ in models]
     weights = [w for _, w in models]
     combined = sum(w * norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
+    if middle_weight:
+        combined = combined + middle_weight * middle_offsets(req.cloud, both, req.gripper.tcp)
     if combined[-1] - combined[0] > delta:
         return pool
     out = {

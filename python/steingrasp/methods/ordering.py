@@ -74,11 +74,16 @@ def encloses_points(result: dict, min_points: int = ENCLOSING_MIN_POINTS) -> np.
 
 
 def by_ensemble(
-    result: dict, energies: list, weights: list, first: np.ndarray, second: np.ndarray | None = None
+    result: dict,
+    energies: list,
+    weights: list,
+    first: np.ndarray,
+    second: np.ndarray | None = None,
+    extra: np.ndarray | None = None,
 ) -> dict:
     """The grasps where ``first`` is true first, among them those where ``second`` is (when
-    given), then by the weighted mean of the min–max normalised ``energies`` (lowest first);
-    ``energy`` keeps the first model's.
+    given), then by the weighted mean of the min–max normalised ``energies`` plus ``extra``
+    (when given; lowest first); ``energy`` keeps the first model's.
 
     Parameters
     ----------
@@ -93,8 +98,12 @@ def by_ensemble(
         :func:`rerank_gate` (``hybrid+rerank``).
     second : (m,) bool, optional
         The second key (:func:`encloses_points`), or None.
+    extra : (m,) float, optional
+        A term added to the normalised energy (:mod:`.middle_prior`'s, weighted), or None.
     """
     combined = sum(w * norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
+    if extra is not None:
+        combined = combined + np.asarray(extra, float)
     first = np.asarray(first, bool)
     keys = (combined, ~first) if second is None else (combined, ~np.asarray(second, bool), ~first)
     order = np.lexsort(keys)

@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from .as_icp import plan_as_icp, plan_as_icp_proposals
+from .middle_prior import middle_offsets
 from .models import get_core_model, model_pairs
 from .naive_gate import naive_first
 from .ordering import RERANK_TABLE_CLEARANCE, by_ensemble, encloses_points, rerank_gate
@@ -61,6 +62,11 @@ ENCLOSING_FIRST = False
 #: (``reports/naive_gate``): +0.5 points on unseen household validation objects (+0.0..+1.2),
 #: flashlights from 1.3 points below naive to 1.2 above.
 NAIVE_GATE = 0.0
+#: ``as-icp+proposals+ebm``: the weight of the grasp-near-the-middle term on long clouds
+#: (:mod:`~steingrasp.methods.middle_prior`) added to the models' normalised energy, in the
+#: order and in the naive gate (``params["middle_weight"]`` overrides it; 0: off). Tried on
+#: validation by a rule fixed before scoring (``reports/validation_extra2``).
+MIDDLE_WEIGHT = 0.0
 #: The gate was measured for these hands on single objects only: another hand, or a scene with
 #: obstacles (``--scene``), keeps it off.
 NAIVE_GATE_GRIPPERS = ("franka_panda",)
@@ -87,6 +93,7 @@ def plan_pool_rank(
     base=plan_as_icp,
     enclosing: bool = False,
     naive_gate: float = -np.inf,
+    middle_weight: float = 0.0,
 ):
     """``as-icp+ebm``: AS-ICP over all preshapes (the pool its training data labels), ordered
     collision-free first, then by the ensemble's normalised energies (:data:`POOL_MODELS`;
@@ -97,7 +104,9 @@ def plan_pool_rank(
     ``enclosing``: among the collision-free grasps, those that enclose observed points first
     (``params["enclosing_first"]`` overrides it). ``naive_gate``: the margin of
     :func:`~steingrasp.methods.naive_gate.naive_first` (``params["naive_gate"]`` overrides it;
-    −inf: off).
+    −inf: off). ``middle_weight``: the weight of the grasp-near-the-middle term
+    (:func:`~steingrasp.methods.middle_prior.middle_offsets`; ``params["middle_weight"]``
+    overrides it; 0: off).
     """
     params = dict(req.params)
     if "model" in params:  # ``as-icp+ebm:MODEL``: that model alone
@@ -105,6 +114,7 @@ def plan_pool_rank(
     models = model_pairs(params.pop("rerank_models", models))
     enclosing = bool(params.pop("enclosing_first", enclosing))
     naive_gate = float(params.pop("naive_gate", naive_gate))
+    middle_weight = float(params.pop("middle_weight", middle_weight))
     for name in _HYBRID_ONLY:
         params.pop(name, None)
     loaded = [(get_core_model(name, req.gripper), w) for name, w in models]
@@ -114,9 +124,17 @@ def plan_pool_rank(
     widths = np.asarray(result["width"], float)
     energies = [ebm.energy(req.cloud, poses, widths, threads=req.threads) for (ebm, _), _ in loaded]
     second = encloses_points(result) if enclosing else None
-    out = by_ensemble(result, energies, [w for _, w in loaded], result["collision_free"], second)
+    extra = (
+        middle_weight * middle_offsets(req.cloud, poses, req.gripper.tcp) if middle_weight else None
+    )
+    weights = [w for _, w in loaded]
+    out = by_ensemble(result, energies, weights, result["collision_free"], second, extra)
     out = naive_first(
-        req.with_params(params), out, [(ebm, w) for (ebm, _), w in loaded], naive_gate
+        req.with_params(params),
+        out,
+        [(ebm, w) for (ebm, _), w in loaded],
+        naive_gate,
+        middle_weight,
     )
     load_s = sum(s for (_, s), _ in loaded)
     return out, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
@@ -142,6 +160,7 @@ def plan_pool_rank_proposals(req: PlanRequest, *, models: tuple | None = None):
         base=plan_as_icp_proposals,
         enclosing=ENCLOSING_FIRST,
         naive_gate=NAIVE_GATE if measured else -np.inf,
+        middle_weight=MIDDLE_WEIGHT,
     )
 
 
@@ -163,6 +182,7 @@ def rerank_pool(req: PlanRequest, pool: dict, partners: tuple) -> dict:
 
 __all__ = [
     "GRIPPER_POOL_MODELS",
+    "MIDDLE_WEIGHT",
     "NAIVE_GATE",
     "NAIVE_GATE_GRIPPERS",
     "POOL_MODELS",
