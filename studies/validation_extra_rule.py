@@ -15,7 +15,14 @@ index minus the split's 50 per category). Usage (from the repository root)::
         --candidate M2=reports/validation_extra/runs_m2_view1 \\
         --f-top1 reports/validation_extra/F/top1.json --out reports/validation_extra
 
-``--f-top1`` applies the addendum's F clause to M1 and M2.
+``--f-top1`` applies the addendum's F clause to M1 and M2. ``--supplement validation-extra2``
+applies the same rule to the second supplement (``reports/validation_extra2/RULE.md``: Y1 its
+objects 0–34, Y2 its objects 35–49)::
+
+    python studies/validation_extra_rule.py --supplement validation-extra2 \\
+        --run reports/validation_extra2/runs \\
+        --candidate E1=reports/validation_extra2/runs_e1_middle02 \\
+        --candidate E2=reports/validation_extra2/runs_e2_middle03 --out reports/validation_extra2
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ import numpy as np
 from steingrasp.experiment.categories import object_categories
 from steingrasp.experiment.split_report import cluster_bootstrap, load_run
 from steingrasp.objects.household.categories import parse
+from steingrasp.objects.household.extra import EXTRA_PARTS, EXTRA_PER_CATEGORY
 from steingrasp.objects.household.split import PER_CATEGORY
 
 METHOD = "as-icp+proposals+ebm"
@@ -59,8 +67,17 @@ def rates_of(run: Path) -> tuple[dict, dict]:
     return rates, obj
 
 
+#: The two sets' names, by supplement (the first part, the second part).
+SET_NAMES = {"validation-extra": ("X1", "X2"), "validation-extra2": ("Y1", "Y2")}
+#: The supplement being scored (``--supplement``).
+SUPPLEMENT = "validation-extra"
+
+
 def part_of(obj: str) -> str:
-    return "X1" if parse(obj)[1] - PER_CATEGORY <= X1_LAST else "X2"
+    """``"X1"`` or ``"X2"``, the first or second set of the supplement being scored (shown as
+    the second supplement's ``Y1``/``Y2`` where that is the one)."""
+    start = PER_CATEGORY + EXTRA_PARTS[SUPPLEMENT] * EXTRA_PER_CATEGORY
+    return "X1" if parse(obj)[1] - start <= X1_LAST else "X2"
 
 
 def summary(col: dict, ref: dict, naive: dict, groups: list, obj: dict) -> dict:
@@ -193,7 +210,10 @@ def main(argv=None) -> int:
     ap.add_argument("--candidate", action="append", default=[], help="NAME=RUN")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--f-top1", type=Path, help="pool_models.py's top1.json on F (addendum)")
+    ap.add_argument("--supplement", choices=sorted(SET_NAMES), default="validation-extra")
     args = ap.parse_args(argv)
+    global SUPPLEMENT
+    SUPPLEMENT = args.supplement
     try:
         cands = dict(c.split("=", 1) for c in args.candidate)
         res = score(args.run, {k: Path(v) for k, v in cands.items()})
@@ -229,10 +249,13 @@ def main(argv=None) -> int:
             *conf,
             "",
         ]
+    first, second = SET_NAMES[SUPPLEMENT]
+    res["sets"] = {"X1": first, "X2": second, "supplement": f"household-{SUPPLEMENT}"}
+    shown = "\n".join(text).replace("X1", first).replace("X2", second)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "choice.json").write_text(json.dumps(res, indent=1))
-    (args.out / "CHOICE.md").write_text("\n".join(text))
-    print("\n".join(text))
+    (args.out / "CHOICE.md").write_text(shown)
+    print(shown)
     return 0
 
 
