@@ -6,7 +6,8 @@ observed cloud is long (its long horizontal side more than :data:`MIDDLE_ELONGAT
 short one), the term is the distance of the grasp's tool-centre point from the cloud's centroid
 along the long side, as a fraction of the half length (clipped to 0-1); on other clouds it is 0.
 The default's order may add it, weighted, to the models' normalised energy
-(``steingrasp.methods.rerank.MIDDLE_WEIGHT``, chosen on validation: ``reports/validation_extra2``).
+(``steingrasp.methods.rerank.MIDDLE_WEIGHT``; off: tried on validation and not picked,
+``reports/validation_extra2``; ``middle_weight=`` turns it on for a plan).
 
 Frames: the cloud and the poses in the planning frame (z up, normal to the table), metres.
 """

@@ -64,8 +64,9 @@ ENCLOSING_FIRST = False
 NAIVE_GATE = 0.0
 #: ``as-icp+proposals+ebm``: the weight of the grasp-near-the-middle term on long clouds
 #: (:mod:`~steingrasp.methods.middle_prior`) added to the models' normalised energy, in the
-#: order and in the naive gate (``params["middle_weight"]`` overrides it; 0: off). Tried on
-#: validation by a rule fixed before scoring (``reports/validation_extra2``).
+#: order and in the naive gate (``params["middle_weight"]`` overrides it; 0: off). Off: on 700
+#: new household validation groups, weight 0.2 gained +0.7 points (-0.4..+1.9), short of the
+#: point its rule asks (``reports/validation_extra2``).
 MIDDLE_WEIGHT = 0.0
 #: The gate was measured for these hands on single objects only: another hand, or a scene with
 #: obstacles (``--scene``), keeps it off.
