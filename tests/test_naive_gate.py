@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 import steingrasp
 from steingrasp.baselines import top_down, top_down_pose
-from steingrasp.grasps import default_tcp
-from steingrasp.methods.rerank import NAIVE_GATE, NAIVE_GATE_GRIPPERS
+from steingrasp.grasps import default_tcp, tq_from_pose
+from steingrasp.grippers import load_gripper
+from steingrasp.methods.models import get_core_model
+from steingrasp.methods.rerank import NAIVE_GATE, NAIVE_GATE_GRIPPERS, PROPOSAL_POOL_MODELS
 
 #: A box 4 × 6 × 8 cm on a table at z = 0, sampled on its top and sides.
 BOX = np.random.default_rng(3).uniform([-0.02, -0.03, 0.0], [0.02, 0.03, 0.08], (300, 3))
@@ -58,3 +60,14 @@ def test_the_gate_keeps_the_order_where_the_naive_grasp_collides():
     on = steingrasp.plan(slab, naive_gate=np.inf, **KW)
     assert len(on) == len(off)
     np.testing.assert_allclose(on.poses, off.poses, atol=1e-12)
+
+
+def test_energies_do_not_depend_on_the_batch_so_the_gate_scores_only_the_naive_grasp():
+    grasps = steingrasp.plan(BOX, naive_gate=-np.inf, **KW)
+    states = np.hstack(tq_from_pose(grasps.poses))
+    cloud = steingrasp.planning.prepare_cloud(BOX)
+    for name, _ in PROPOSAL_POOL_MODELS:
+        ebm = get_core_model(name, load_gripper())[0]
+        batch = ebm.energy(cloud, states, grasps.widths, threads=2)
+        alone = ebm.energy(cloud, states[-1:], grasps.widths[-1:], threads=1)
+        assert alone[0] == batch[-1]  # bit for bit

@@ -30,7 +30,12 @@ def naive_state(req: PlanRequest) -> tuple[np.ndarray, int]:
 
 
 def naive_first(
-    req: PlanRequest, pool: dict, models: list, delta: float, middle_weight: float = 0.0
+    req: PlanRequest,
+    pool: dict,
+    models: list,
+    delta: float,
+    middle_weight: float = 0.0,
+    pool_energies: list | None = None,
 ) -> dict:
     """``pool`` (ordered, best first; the core's result arrays with ``energy`` and ``score``)
     with the naive grasp put first where the gate of the module docstring passes; the pool
@@ -38,7 +43,8 @@ def naive_first(
 
     ``models``: ``[(ebm, weight), ...]`` of the core energy models that ordered the pool.
     ``middle_weight``: the weight of :mod:`.middle_prior`'s term in that order (0: none); the
-    gate compares the naive grasp and the top grasp with it too.
+    gate compares the naive grasp and the top grasp with it too. ``pool_energies``: each model's
+    energies ``(m,)`` of the pool in its order, if known (then only the naive grasp is scored).
     """
     poses = np.asarray(pool["poses"], float)
     if delta == -np.inf or len(poses) == 0:
@@ -50,7 +56,13 @@ def naive_first(
         return pool
     widths = np.concatenate([np.asarray(pool["width"], float), np.asarray(row["width"], float)])
     both = np.vstack([poses, np.asarray(row["poses"], float)])
-    energies = [ebm.energy(req.cloud, both, widths, threads=req.threads) for ebm, _ in models]
+    if pool_energies is None:
+        energies = [ebm.energy(req.cloud, both, widths, threads=req.threads) for ebm, _ in models]
+    else:  # a grasp's energy does not depend on the others scored with it
+        naive = [
+            ebm.energy(req.cloud, both[-1:], widths[-1:], threads=req.threads) for ebm, _ in models
+        ]
+        energies = [np.concatenate([e, n]) for e, n in zip(pool_energies, naive, strict=True)]
     weights = [w for _, w in models]
     combined = sum(w * norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
     if middle_weight:

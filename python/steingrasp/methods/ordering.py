@@ -73,6 +73,35 @@ def encloses_points(result: dict, min_points: int = ENCLOSING_MIN_POINTS) -> np.
     return np.asarray(result["points_in_grasp"]) >= min_points
 
 
+def ensemble_order(
+    energies: list,
+    weights: list,
+    first: np.ndarray,
+    second: np.ndarray | None = None,
+    extra: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(order (m,), combined (m,))``: the pool's indices, best first, and its weighted mean of
+    the min–max normalised ``energies`` plus ``extra``. The arguments are
+    :func:`by_ensemble`'s."""
+    combined = sum(w * norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
+    if extra is not None:
+        combined = combined + np.asarray(extra, float)
+    first = np.asarray(first, bool)
+    keys = (combined, ~first) if second is None else (combined, ~np.asarray(second, bool), ~first)
+    return np.lexsort(keys), combined
+
+
+def take_order(
+    result: dict, order: np.ndarray, energy: np.ndarray, combined: np.ndarray, first: np.ndarray
+) -> dict:
+    """The pool ``result`` in ``order`` (:func:`ensemble_order`), ``energy`` (the first model's)
+    and ``score`` (1 − ``combined`` where ``first``, else 0) in the same order."""
+    out = {k: np.asarray(v)[order] for k, v in result.items() if k not in ("energy", "score")}
+    out["energy"] = np.asarray(energy)[order]
+    out["score"] = np.where(np.asarray(first, bool)[order], 1.0 - combined[order], 0.0)
+    return out
+
+
 def by_ensemble(
     result: dict,
     energies: list,
@@ -101,16 +130,8 @@ def by_ensemble(
     extra : (m,) float, optional
         A term added to the normalised energy (:mod:`.middle_prior`'s, weighted), or None.
     """
-    combined = sum(w * norm01(e) for w, e in zip(weights, energies, strict=True)) / sum(weights)
-    if extra is not None:
-        combined = combined + np.asarray(extra, float)
-    first = np.asarray(first, bool)
-    keys = (combined, ~first) if second is None else (combined, ~np.asarray(second, bool), ~first)
-    order = np.lexsort(keys)
-    out = {k: np.asarray(v)[order] for k, v in result.items() if k not in ("energy", "score")}
-    out["energy"] = np.asarray(energies[0])[order]
-    out["score"] = np.where(first[order], 1.0 - combined[order], 0.0)
-    return out
+    order, combined = ensemble_order(energies, weights, first, second, extra)
+    return take_order(result, order, energies[0], combined, first)
 
 
 __all__ = [
@@ -121,6 +142,8 @@ __all__ = [
     "by_energy_and_error",
     "ENCLOSING_MIN_POINTS",
     "by_ensemble",
+    "ensemble_order",
+    "take_order",
     "encloses_points",
     "norm01",
     "rerank_gate",

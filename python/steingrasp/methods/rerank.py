@@ -17,7 +17,14 @@ from .as_icp import plan_as_icp, plan_as_icp_proposals
 from .middle_prior import middle_offsets
 from .models import get_core_model, model_pairs
 from .naive_gate import naive_first
-from .ordering import RERANK_TABLE_CLEARANCE, by_ensemble, encloses_points, rerank_gate
+from .ordering import (
+    RERANK_TABLE_CLEARANCE,
+    by_ensemble,
+    encloses_points,
+    ensemble_order,
+    rerank_gate,
+    take_order,
+)
 from .request import PlanRequest
 
 #: ``as-icp+ebm``: the ``(model, weight)`` pairs whose normalised energies, averaged, order
@@ -129,13 +136,13 @@ def plan_pool_rank(
         middle_weight * middle_offsets(req.cloud, poses, req.gripper.tcp) if middle_weight else None
     )
     weights = [w for _, w in loaded]
-    out = by_ensemble(result, energies, weights, result["collision_free"], second, extra)
+    free = result["collision_free"]
+    order, combined = ensemble_order(energies, weights, free, second, extra)
+    out = take_order(result, order, energies[0], combined, free)
+    gate_models = [(ebm, w) for (ebm, _), w in loaded]
+    ordered_energies = [e[order] for e in energies]  # the gate scores only the naive grasp anew
     out = naive_first(
-        req.with_params(params),
-        out,
-        [(ebm, w) for (ebm, _), w in loaded],
-        naive_gate,
-        middle_weight,
+        req.with_params(params), out, gate_models, naive_gate, middle_weight, ordered_energies
     )
     load_s = sum(s for (_, s), _ in loaded)
     return out, {"ebm_load_s": load_s, **timing, "energy_s": time.perf_counter() - t0}
