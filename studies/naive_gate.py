@@ -38,7 +38,7 @@ from steingrasp.grasps import tq_from_pose
 from steingrasp.grippers import DEFAULT_GRIPPER, load_gripper
 from steingrasp.methods import DEFAULT_METHOD
 from steingrasp.methods.models import get_core_model
-from steingrasp.methods.rerank import PROPOSAL_POOL_MODELS
+from steingrasp.methods.rerank import GRIPPER_POOL_MODELS, PROPOSAL_POOL_MODELS
 from steingrasp.planning import VIEW_CENTROID_WEIGHT, estimate_center, prepare_cloud
 
 #: The margins scored: -inf never picks the naive grasp (the default), +inf whenever it is free.
@@ -74,13 +74,14 @@ def group_features(shard: dict, gripper, models) -> dict | None:
     )
     if np.abs(grasps.tcp[0] - np.asarray(shard["records"][0]["tcp"])).max() > 1e-9:
         return None
-    naive = top_down(view.points, view.table_z)
+    naive = top_down(view.points, view.table_z, gripper=gripper.name)
     poses = np.concatenate([grasps.poses, naive.poses])
     widths = np.concatenate([grasps.widths, naive.widths])
     t, q = tq_from_pose(poses)
     cloud = prepare_cloud(view.points)
     energy = sum(
-        w * get_core_model(m)[0].energy(cloud, np.hstack([t, q]), widths) for m, w in models
+        w * get_core_model(m, gripper)[0].energy(cloud, np.hstack([t, q]), widths)
+        for m, w in models
     ) / sum(w for _, w in models)
     e = (energy - energy.min()) / max(float(np.ptp(energy)), 1e-12)
     return {
@@ -200,11 +201,17 @@ def main(argv=None) -> int:
         default=DEFAULT_METHOD,
         help="the runs' name for the default's trials (default: %(default)s)",
     )
+    ap.add_argument(
+        "--gripper",
+        default=DEFAULT_GRIPPER,
+        help="the runs' hand (their default's models: GRIPPER_POOL_MODELS; default: %(default)s)",
+    )
     args = ap.parse_args(argv)
-    gripper = load_gripper(DEFAULT_GRIPPER)
+    gripper = load_gripper(args.gripper)
+    models = GRIPPER_POOL_MODELS.get(gripper.name, PROPOSAL_POOL_MODELS)
     rows, counts = [], {}
     for run in args.runs:
-        got = rows_of(run, gripper, PROPOSAL_POOL_MODELS, args.limit, args.method)
+        got = rows_of(run, gripper, models, args.limit, args.method)
         counts[run.name] = len(got)
         rows += got
     table = score(rows)
