@@ -46,7 +46,9 @@ DELTAS = (-np.inf, 0.0, 0.05, 0.1, 0.2, 0.3, 0.5, np.inf)
 
 
 def strict_free(view, pose: np.ndarray, width: float, gripper) -> bool:
-    """The core's strict check of one grasp on the view (its camera the viewpoint)."""
+    """The core's strict check of one grasp on the view (its camera the viewpoint), at the
+    preshape nearest ``width`` (as the gate checks it; before 2026-12-25 ``rank`` was left to
+    try every preshape, which passed 14 of 700 2F-85 naive grasps that fail fully open)."""
     cloud = np.asarray(view.points, float)
     cam = np.asarray(view.camera_pose)[:3, 3]
     params = {"particles": 1, "iterations": 1, "seed": 0, "centroid_weight": VIEW_CENTROID_WEIGHT}
@@ -56,7 +58,7 @@ def strict_free(view, pose: np.ndarray, width: float, gripper) -> bool:
         cloud, gripper, preshapes, float(view.table_z), centre, params, 1, cam.tolist(), 0.01
     )
     t, q = tq_from_pose(pose[None])
-    return bool(np.asarray(run.rank(np.hstack([t, q]))["collision_free"])[0])
+    return bool(np.asarray(run.rank(np.hstack([t, q]), preshapes)["collision_free"])[0])
 
 
 def group_features(shard: dict, gripper, models) -> dict | None:
