@@ -45,10 +45,11 @@ from steingrasp.planning import VIEW_CENTROID_WEIGHT, estimate_center, prepare_c
 DELTAS = (-np.inf, 0.0, 0.05, 0.1, 0.2, 0.3, 0.5, np.inf)
 
 
-def strict_free(view, pose: np.ndarray, width: float, gripper) -> bool:
+def strict_row(view, pose: np.ndarray, width: float, gripper) -> dict:
     """The core's strict check of one grasp on the view (its camera the viewpoint), at the
     preshape nearest ``width`` (as the gate checks it; before 2026-12-25 ``rank`` was left to
-    try every preshape, which passed 14 of 700 2F-85 naive grasps that fail fully open)."""
+    try every preshape, which passed 14 of 700 2F-85 naive grasps that fail fully open): the
+    core's ranked row, ``{name: (1,) array}`` (``collision_free``, ``table_clearance``, ...)."""
     cloud = np.asarray(view.points, float)
     cam = np.asarray(view.camera_pose)[:3, 3]
     params = {"particles": 1, "iterations": 1, "seed": 0, "centroid_weight": VIEW_CENTROID_WEIGHT}
@@ -58,7 +59,12 @@ def strict_free(view, pose: np.ndarray, width: float, gripper) -> bool:
         cloud, gripper, preshapes, float(view.table_z), centre, params, 1, cam.tolist(), 0.01
     )
     t, q = tq_from_pose(pose[None])
-    return bool(np.asarray(run.rank(np.hstack([t, q]), preshapes)["collision_free"])[0])
+    return run.rank(np.hstack([t, q]), preshapes)
+
+
+def strict_free(view, pose: np.ndarray, width: float, gripper) -> bool:
+    """Whether :func:`strict_row` passes the grasp."""
+    return bool(np.asarray(strict_row(view, pose, width, gripper)["collision_free"])[0])
 
 
 def group_features(shard: dict, gripper, models) -> dict | None:

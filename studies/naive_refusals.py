@@ -17,13 +17,13 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from steingrasp import _core
 from steingrasp.baselines import top_down
 from steingrasp.data.generate import Group
 from steingrasp.experiment.split_report import load_run
-from steingrasp.grasps import tq_from_pose
 from steingrasp.grippers import DEFAULT_GRIPPER, load_gripper
-from steingrasp.planning import VIEW_CENTROID_WEIGHT, estimate_center
+
+sys.path.insert(0, str(Path(__file__).parent))
+from naive_gate import strict_row  # noqa: E402
 
 #: The core's default table margin (``PlanParams::table_clearance``), metres.
 TABLE_MARGIN = 0.003
@@ -33,15 +33,7 @@ def naive_check(shard: dict, gripper) -> tuple[str, float]:
     """``(verdict, table clearance in metres)`` of the strict check of a naive shard's pose."""
     view = Group(**shard["group"]).view()
     naive = top_down(view.points, view.table_z, gripper=gripper.name)
-    cloud = np.asarray(view.points, float)
-    cam = np.asarray(view.camera_pose)[:3, 3]
-    full = len(gripper.widths) - 1
-    params = {"particles": 1, "iterations": 1, "seed": 0, "centroid_weight": VIEW_CENTROID_WEIGHT}
-    centre = estimate_center(cloud, cam).tolist()
-    run = _core.SteinIcp(
-        cloud, gripper, [full], float(view.table_z), centre, params, 1, cam.tolist(), 0.01
-    )
-    r = run.rank(np.hstack(tq_from_pose(naive.poses[:1])), [full])
+    r = strict_row(view, naive.poses[0], float(naive.widths[0]), gripper)
     table = float(np.asarray(r["table_clearance"])[0])
     if bool(np.asarray(r["collision_free"])[0]):
         return "free", table

@@ -69,14 +69,12 @@ def rates_of(run: Path) -> tuple[dict, dict]:
 
 #: The two sets' names, by supplement (the first part, the second part).
 SET_NAMES = {"validation-extra": ("X1", "X2"), "validation-extra2": ("Y1", "Y2")}
-#: The supplement being scored (``--supplement``).
-SUPPLEMENT = "validation-extra"
 
 
-def part_of(obj: str) -> str:
-    """``"X1"`` or ``"X2"``, the first or second set of the supplement being scored (shown as
-    the second supplement's ``Y1``/``Y2`` where that is the one)."""
-    start = PER_CATEGORY + EXTRA_PARTS[SUPPLEMENT] * EXTRA_PER_CATEGORY
+def part_of(obj: str, supplement: str) -> str:
+    """``"X1"`` or ``"X2"``, the first or second set of ``supplement`` (shown as the second
+    supplement's ``Y1``/``Y2`` where that is the one)."""
+    start = PER_CATEGORY + EXTRA_PARTS[supplement] * EXTRA_PER_CATEGORY
     return "X1" if parse(obj)[1] - start <= X1_LAST else "X2"
 
 
@@ -101,7 +99,7 @@ def summary(col: dict, ref: dict, naive: dict, groups: list, obj: dict) -> dict:
     }
 
 
-def score(run: Path, candidates: dict[str, Path]) -> dict:
+def score(run: Path, candidates: dict[str, Path], supplement: str) -> dict:
     r, obj = rates_of(run)
     cols = {"naive": r["naive"], "D": r[METHOD]}
     for name, path in candidates.items():
@@ -110,13 +108,15 @@ def score(run: Path, candidates: dict[str, Path]) -> dict:
     for part in ("X1", "X2"):
         for name, col in cols.items():
             groups = sorted(
-                g for g in set(col) & set(cols["D"]) & set(cols["naive"]) if part_of(obj[g]) == part
+                g
+                for g in set(col) & set(cols["D"]) & set(cols["naive"])
+                if part_of(obj[g], supplement) == part
             )
             if groups:
                 out[part][name] = summary(col, cols["D"], cols["naive"], groups, obj)
     for name, col in cols.items():
         groups = sorted(set(col) & set(cols["D"]) & set(cols["naive"]))
-        parts = {part_of(obj[g]) for g in groups}
+        parts = {part_of(obj[g], supplement) for g in groups}
         if parts == {"X1", "X2"}:
             out["all"][name] = summary(col, cols["D"], cols["naive"], groups, obj)
     return out
@@ -212,11 +212,9 @@ def main(argv=None) -> int:
     ap.add_argument("--f-top1", type=Path, help="pool_models.py's top1.json on F (addendum)")
     ap.add_argument("--supplement", choices=sorted(SET_NAMES), default="validation-extra")
     args = ap.parse_args(argv)
-    global SUPPLEMENT
-    SUPPLEMENT = args.supplement
     try:
         cands = dict(c.split("=", 1) for c in args.candidate)
-        res = score(args.run, {k: Path(v) for k, v in cands.items()})
+        res = score(args.run, {k: Path(v) for k, v in cands.items()}, args.supplement)
     except (OSError, ValueError, KeyError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
@@ -249,8 +247,8 @@ def main(argv=None) -> int:
             *conf,
             "",
         ]
-    first, second = SET_NAMES[SUPPLEMENT]
-    res["sets"] = {"X1": first, "X2": second, "supplement": f"household-{SUPPLEMENT}"}
+    first, second = SET_NAMES[args.supplement]
+    res["sets"] = {"X1": first, "X2": second, "supplement": f"household-{args.supplement}"}
     shown = "\n".join(text).replace("X1", first).replace("X2", second)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "choice.json").write_text(json.dumps(res, indent=1))
